@@ -2,14 +2,19 @@
 
 `overhead = physics_steps_per_s / env_steps_per_s`, where an env step is `env.step` with a
 random action (episodes reset as they end; the reset time is counted) and a physics step is the
-`mj_step(model, data, nstep=frame_skip)` inside it, timed call by call within the same run, so
-that both see the same states and contacts and the same load on the machine (the timer's own
-cost, about 0.1 us a call, counts as overhead). The issue's target is overhead <= 1.3.
+`frame_skip` MuJoCo substeps inside it, timed call by call within the same run, so that both see
+the same states and contacts and the same load on the machine (the timer's own cost, about
+0.1 us a call, counts as overhead). The environments split the substeps at mj_step's
+mj_step1/mj_step2 seam (`rl.walker_env`), so the physics is the time spent in mj_step, mj_step1
+and mj_step2; the same work as `mj_step(nstep=frame_skip)`, bit for bit, but for one extra
+mj_step1 when the compass's pins swap at a heel strike or its contacts change, which counts as
+physics too. The issue's target is overhead <= 1.3.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -17,6 +22,8 @@ import mujoco
 import numpy as np
 
 __all__ = ["benchmark"]
+
+_PHYSICS = ("mj_step", "mj_step1", "mj_step2")
 
 
 def benchmark(
@@ -32,23 +39,28 @@ def benchmark(
     try:
         env.action_space.seed(seed)
         actions = np.array([env.action_space.sample() for _ in range(steps)])
-        bare_step = mujoco.mj_step
         physics_time = 0.0
 
-        def timed_step(*args: Any, **kw: Any) -> None:
-            nonlocal physics_time
-            start = time.perf_counter()
-            bare_step(*args, **kw)
-            physics_time += time.perf_counter() - start
+        def timed(function: Callable[..., None]) -> Callable[..., None]:
+            def call(*args: Any, **kw: Any) -> None:
+                nonlocal physics_time
+                start = time.perf_counter()
+                function(*args, **kw)
+                physics_time += time.perf_counter() - start
 
+            return call
+
+        bare = {name: getattr(mujoco, name) for name in _PHYSICS}
         runs = []
-        mujoco.mj_step = timed_step
         try:
+            for name, function in bare.items():
+                setattr(mujoco, name, timed(function))
             for _ in range(repeats):
                 physics_time = 0.0
                 runs.append((_run(env, actions, seed), physics_time))
         finally:
-            mujoco.mj_step = bare_step
+            for name, function in bare.items():
+                setattr(mujoco, name, function)
         env_time, physics_time = min(runs, key=lambda run: run[0] / run[1])
         frame_skip = env.frame_skip
     finally:

@@ -235,7 +235,7 @@ class CompassEnv(WalkerEnv):
     def _apply_action(self, action: list[float]) -> float:
         u1 = self._torque_offset + self._torque_scale * action[0]
         u2 = self._torque_offset + self._torque_scale * action[1]
-        ctrl = self.data.ctrl
+        ctrl = self._ctrl
         stance = self.gait.stance
         ctrl[stance] = u1 + u2
         ctrl[1 - stance] = -u2
@@ -262,8 +262,12 @@ class CompassEnv(WalkerEnv):
         self._armed = armed
         if not self.pin_stance_foot:
             contype = self.model.geom_contype
-            contype[self._foot_geoms[swing]] = 1 if armed else 0
-            contype[self._foot_geoms[stance]] = 1
+            wanted = 1 if armed else 0
+            swing_geom, stance_geom = self._foot_geoms[swing], self._foot_geoms[stance]
+            if contype[swing_geom] != wanted or contype[stance_geom] != 1:
+                contype[swing_geom] = wanted
+                contype[stance_geom] = 1
+                mujoco.mj_step1(self.model, self.data)  # collide with the new contact set
             return
         self._landing = False
         if armed:
@@ -280,27 +284,27 @@ class CompassEnv(WalkerEnv):
         the new one is held at its centre's point of touch-down, so that the pin's constraint
         makes the plastic heel strike with the trailing foot free, as the analytic impact map
         does."""
-        model, data = self.model, self.data
         if not self._landing:
-            mujoco.mj_step(model, data, nstep=self.frame_skip)
+            self._advance(self.frame_skip)
             return
+        model, data = self.model, self.data
         swing = 1 - self.gait.stance
         site = self._sites[swing]
         nx, _, nz = self._normal
         radius = self._foot_radius
         for done in range(1, self.frame_skip + 1):
-            mujoco.mj_step(model, data)
-            mujoco.mj_kinematics(model, data)
+            self._advance(1)
             x, _, z = data.site_xpos[site].tolist()
             depth = radius - (nx * x + nz * z)
             if depth >= 0.0:
                 data.eq_active[self._pins[1 - swing]] = 0
                 model.eq_data[self._pins[swing], 3:6] = (x + depth * nx, 0.0, z + depth * nz)
                 data.eq_active[self._pins[swing]] = 1
+                mujoco.mj_step1(model, data)  # the constraints of the new pin
                 self._struck = True
                 self._armed = False
                 if done < self.frame_skip:
-                    mujoco.mj_step(model, data, nstep=self.frame_skip - done)
+                    self._advance(self.frame_skip - done)
                 return
 
     def _touchdown(self) -> bool | None:
@@ -313,7 +317,7 @@ class CompassEnv(WalkerEnv):
         return self._height(self.gait.hip_position(0)) <= self.fall_height
 
     def _hip_x(self) -> float:
-        return float(self.data.qpos[0])
+        return float(self._qpos[0])
 
     def _observation(self) -> NDArray[np.float32]:
         return np.array(self.gait.state, dtype=np.float32)

@@ -12,10 +12,10 @@ previous update), where the legs swap, as at the compass walker's heel strike.
 
 Everything is read from sensors that `add_gait_sensors` writes into the model's MJCF, in one
 read: world positions and velocities of the points (frame sensors), and foot contact (touch
-sensors: a foot touches when the ground pushes on it). Call `refresh_kinematics` after `mj_step`
-(which leaves the kinematics and sensors of the state before its last integration) so that the
-position and velocity sensors describe the current state; the touch sensors keep the contact
-forces of the last physics substep.
+sensors: a foot touches when the ground pushes on it). Update after mj_step1 (or mj_forward) of
+the current state, which computes the position and velocity sensors; mj_step alone leaves those
+of the state before its last integration. The touch sensors, computed with the contact forces,
+are those of the last physics substep.
 """
 
 from __future__ import annotations
@@ -25,8 +25,10 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 
 import mujoco
+import numpy as np
+from numpy.typing import NDArray
 
-__all__ = ["GaitPhase", "add_gait_sensors", "refresh_kinematics"]
+__all__ = ["GaitPhase", "add_gait_sensors"]
 
 State = tuple[float, float, float, float]
 TOUCH_MARGIN = 0.001
@@ -78,17 +80,6 @@ def add_gait_sensors(
             ET.SubElement(sensor, "touch", site=f"touch_{name}", name=f"gait{leg}_touch_{name}")
 
 
-def refresh_kinematics(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    """Recompute positions and velocities of every body and site, and the position and velocity
-    sensors, from the current qpos and qvel (no collision, no dynamics): about a microsecond
-    for a small robot."""
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    mujoco.mj_comVel(model, data)
-    mujoco.mj_sensorPos(model, data)
-    mujoco.mj_sensorVel(model, data)
-
-
 def _leg(s: list[float], i: int) -> tuple[float, float]:
     """(angle, rate) of the hip-to-foot vector from sensor values s[i : i + 12]."""
     dx, dz = s[i] - s[i + 6], s[i + 2] - s[i + 8]
@@ -109,7 +100,16 @@ class GaitPhase:
         The leg (0 or 1) that stands at the start.
     """
 
-    __slots__ = ("_adr", "_count", "_touch", "contacts", "stance", "state", "touchdowns", "values")
+    __slots__ = (
+        "_adr",
+        "_count",
+        "_feet",
+        "contacts",
+        "stance",
+        "state",
+        "touchdowns",
+        "values",
+    )
 
     def __init__(self, model: mujoco.MjModel, stance: int = 0) -> None:
         first = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "gait0_site_framepos")
@@ -123,35 +123,44 @@ class GaitPhase:
                 touch[int(name[4])].append(int(model.sensor_adr[i]) - self._adr)
         if not (touch[0] and touch[1]):
             raise ValueError("the model lacks the feet's touch sensors (add_gait_sensors)")
-        self._touch = (tuple(touch[0]), tuple(touch[1]))
         self._count = 1 + max(touch[0] + touch[1])
+        first0, first1 = min(touch[0]), min(touch[1])
+        if sorted(touch[0] + touch[1]) != list(range(first0, self._count)) or first1 < first0:
+            raise ValueError("the touch sensors must follow the frame sensors, leg 0 first")
+        self._feet = (slice(first0, first1), slice(first1, self._count))
         self.stance = stance
         self.contacts = (False, False)
         self.state: State = (0.0, 0.0, 0.0, 0.0)
         self.values: list[float] = [0.0] * self._count
         self.touchdowns = 0
 
-    def reset(self, data: mujoco.MjData, stance: int = 0) -> State:
+    def sensors(self, data: mujoco.MjData) -> NDArray[np.float64]:
+        """The view of `data.sensordata` that `reset` and `update` read: take it once per
+        MjData, not every step."""
+        return data.sensordata[self._adr : self._adr + self._count]
+
+    def reset(self, sensors: NDArray[np.float64], stance: int = 0) -> State:
         """Start an episode with `stance` standing; returns the state. Needs the touch sensors
         evaluated (mj_forward does)."""
         self.stance = stance
         self.touchdowns = 0
-        self.values = data.sensordata[self._adr : self._adr + self._count].tolist()
+        self.values = sensors.tolist()
         self.contacts = self._contacts()
         self.state = self._angles()
         return self.state
 
     def _contacts(self) -> tuple[bool, bool]:
-        s = self.values
-        return (any(s[i] > 0.0 for i in self._touch[0]), any(s[i] > 0.0 for i in self._touch[1]))
+        s, (foot0, foot1) = self.values, self._feet
+        return sum(s[foot0]) > 0.0, sum(s[foot1]) > 0.0  # touch sensors read >= 0
 
-    def update(self, data: mujoco.MjData, touchdown: bool | None = None) -> bool:
-        """Update contacts, stance and state after a control step; True at a touch-down swap.
+    def update(self, sensors: NDArray[np.float64], touchdown: bool | None = None) -> bool:
+        """Update contacts, stance and state from `sensors` (`self.sensors(data)`) after a
+        control step; True at a touch-down swap.
 
         A foot touches when its touch sensors felt a normal force in the last physics step. An
         environment that detects the swing foot's touch-down itself (the pinned compass) passes
         `touchdown`, which then decides the swap instead of the contact rule."""
-        self.values = data.sensordata[self._adr : self._adr + self._count].tolist()
+        self.values = sensors.tolist()
         contacts = self._contacts()
         stance, swing = self.stance, 1 - self.stance
         if touchdown is None:
@@ -164,10 +173,6 @@ class GaitPhase:
         self.contacts = contacts
         self.state = self._angles()
         return swapped
-
-    def touch_index(self, leg: int) -> int:
-        """Index in data.sensordata of the touch sensor of a leg's first foot geom."""
-        return self._adr + self._touch[leg][0]
 
     def foot_position(self, leg: int) -> tuple[float, float, float]:
         """World position of a leg's foot point at the last update."""

@@ -159,7 +159,7 @@ class LeggedEnv(WalkerEnv):
         self._free = any(j.kind == "free" for j in root)
         q = entry.standing_configuration(self.description)
         self._stand_qpos, _ = mujoco_state(self.description, q, np.zeros(len(q) - self._free))
-        n_skip = 2 if self._free else 1
+        self._n_skip = n_skip = 2 if self._free else 1
         self._root_nq = 7 if self._free else len(root)
         self._root_nv = 6 if self._free else len(root)
         model = mujoco.MjModel.from_xml_string(xml)
@@ -180,33 +180,38 @@ class LeggedEnv(WalkerEnv):
             height=height,
             camera={"trackbodyid": 1, "distance": 1.5, "elevation": -10.0, "azimuth": 90.0},
         )
-        self._n_skip = n_skip
-        self._pelvis = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, entry.pelvis)
         height_index = 2 if self._free else 1
         self._stand_height = float(self._stand_qpos[height_index])
         self.fall_height = float(fall_height) * self._stand_height
         self._cos_tilt = math.cos(self.max_tilt)
 
+    _VIEWS = (*WalkerEnv._VIEWS, "_observed_qpos", "_qvel", "_pelvis_height", "_pelvis_up")
+
+    def _bind_views(self) -> None:
+        super()._bind_views()
+        data, pelvis = self.data, self._assisted
+        self._observed_qpos = data.qpos[self._n_skip :]
+        self._qvel = data.qvel
+        self._pelvis_height = data.xpos[pelvis, 2:]
+        self._pelvis_up = data.xmat[pelvis, 8:]  # z of the pelvis's z axis
+
     # Physics -------------------------------------------------------------------------------
     def _apply_action(self, action: list[float]) -> float:
-        self.data.ctrl[:] = action
+        self._ctrl[:] = action
         return sum(map(abs, action))
 
     def _fallen(self) -> bool:
-        data = self.data
         return bool(
-            data.xpos[self._pelvis, 2] < self.fall_height
-            or data.xmat[self._pelvis, 8] < self._cos_tilt
+            self._pelvis_height[0] < self.fall_height or self._pelvis_up[0] < self._cos_tilt
         )
 
     def _hip_x(self) -> float:
-        return float(self.data.qpos[0])
+        return float(self._qpos[0])
 
     def _observation(self) -> NDArray[np.float32]:
-        data = self.data
+        gait = self.gait
         return np.concatenate(
-            (data.qpos[self._n_skip :], data.qvel, self.gait.state, self.gait.contacts),
-            dtype=np.float32,
+            (self._observed_qpos, self._qvel, gait.state + gait.contacts), dtype=np.float32
         )
 
     # Episodes ------------------------------------------------------------------------------
@@ -216,8 +221,9 @@ class LeggedEnv(WalkerEnv):
         qvel = np.zeros(self.model.nv)
         if noise:
             joints = self.model.nq - self._root_nq
-            qpos[self._root_nq :] += self.np_random.uniform(-noise, noise, joints)
-            qvel += self.np_random.uniform(-noise, noise, self.model.nv)
+            draw = self.np_random.uniform(-noise, noise, joints + self.model.nv)
+            qpos[self._root_nq :] += draw[:joints]
+            qvel += draw[joints:]
         self.set_state(qpos, qvel)
         return self._begin_episode(stance=0)
 

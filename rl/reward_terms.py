@@ -22,6 +22,7 @@ the compass environment's default.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 from toolbox.rewards import OrthantReward, forward_reward
 
@@ -49,8 +50,8 @@ def check_weights(rewards: Mapping[str, float] | None) -> dict[str, float]:
 
 
 class RewardTerms:
-    """All terms of one environment, step by step; `__call__` returns (reward, info entries)
-    where the entries are `reward_<name>` (the weighted contribution) for every term."""
+    """All terms of one environment, step by step: `__call__` returns the step's reward and
+    writes `reward_<name>` (the weighted contribution) of every term into the step's info."""
 
     __slots__ = ("_orthant", "_prev_action", "_prev_hip_x", "_w", "keys", "weights")
 
@@ -66,6 +67,12 @@ class RewardTerms:
     def automaton(self) -> str:
         return self._orthant.automaton.name
 
+    @property
+    def adherence(self) -> float:
+        """The episode's cycle adherence so far (`toolbox.rewards.cycle_adherence` of its
+        states), counted by the orthant term whatever its weight."""
+        return self._orthant.adherence
+
     def reset(self, state: tuple[float, float, float, float], hip_x: float) -> None:
         self._orthant.reset(state)
         self._prev_action = None
@@ -79,15 +86,15 @@ class RewardTerms:
         effort: float,
         fell: bool,
         final_distance: float | None,
-    ) -> tuple[float, dict[str, float]]:
+        info: dict[str, Any],
+    ) -> float:
         """One step: `action` the clipped normalised action, `effort` the sum of absolute
         normalised torques, `final_distance` the stance foot's travel at the episode's last
-        step (None before)."""
+        step (None before); the terms go into `info` (one dict per step, not a second one to
+        merge)."""
         prev = self._prev_action
-        if prev is None:
-            jerk = 0.0
-        else:
-            jerk = 0.0
+        jerk = 0.0
+        if prev is not None:
             for a, b in zip(action, prev, strict=True):
                 jerk += (a - b) * (a - b)
         w_or, w_for, w_alive, w_fall, w_jerk, w_energy, w_distance = self._w
@@ -100,13 +107,11 @@ class RewardTerms:
         r_distance = 0.0 if final_distance is None else w_distance * final_distance
         self._prev_action = action
         self._prev_hip_x = hip_x
-        info = {
-            "reward_or": r_or,
-            "reward_for": r_for,
-            "reward_alive": r_alive,
-            "reward_fall": r_fall,
-            "reward_jerk": r_jerk,
-            "reward_energy": r_energy,
-            "reward_distance": r_distance,
-        }
-        return r_or + r_for + r_alive + r_fall + r_jerk + r_energy + r_distance, info
+        info["reward_or"] = r_or
+        info["reward_for"] = r_for
+        info["reward_alive"] = r_alive
+        info["reward_fall"] = r_fall
+        info["reward_jerk"] = r_jerk
+        info["reward_energy"] = r_energy
+        info["reward_distance"] = r_distance
+        return r_or + r_for + r_alive + r_fall + r_jerk + r_energy + r_distance

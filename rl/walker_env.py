@@ -10,8 +10,16 @@ before the physics (`_before_physics`), the physics itself (`_simulate`) and who
 heel strike (`_touchdown`).
 
 A step is: check and clip the action, write the torques, apply the assistance's wrench (held
-over the step), run `frame_skip` physics substeps, refresh the kinematics and sensors, update
-the gait phase (`rl.gait_phase`), then the rewards (`rl.reward_terms`) and the episode's end.
+over the step), run `frame_skip` physics substeps, update the gait phase (`rl.gait_phase`), then
+the rewards (`rl.reward_terms`) and the episode's end.
+
+The physics is split at MuJoCo's mj_step1/mj_step2 seam (`_advance`): between control steps
+`data` holds mj_step1's results for the current state (kinematics, contacts, constraints,
+position and velocity sensors), which the gait phase, the fall test and the assistance read, and
+which the next step's first substep integrates from. The substeps are bit for bit those of
+`mj_step(nstep=frame_skip)`, and no second kinematics pass is needed. Whoever changes the state
+or anything that mj_step1 reads (qpos, qvel, equality activity, contact types) between steps
+must run mj_step1 (or mj_forward, as `set_state` does) again.
 
 Bad input and bad physics: an action holding NaN or an infinity raises ValueError; an action
 outside [-1, 1] is clipped; a simulation that MuJoCo flags as unstable (its BADQPOS, BADQVEL or
@@ -36,9 +44,8 @@ from gymnasium.spaces import Box
 from numpy.typing import NDArray
 
 from controllers.assistance import Assistance, BodyState
-from rl.gait_phase import GaitPhase, refresh_kinematics
+from rl.gait_phase import GaitPhase
 from rl.reward_terms import RewardTerms
-from toolbox.rewards import cycle_adherence
 
 __all__ = ["WalkerEnv", "model_file"]
 
@@ -122,27 +129,42 @@ class WalkerEnv(MujocoEnv):
         self._max_steps = max(1, round(episode_duration / control_step))
         self._n_actions = n_actions
         self.gait = GaitPhase(self.model)
-        self._warnings = [self.data.warning[w] for w in _UNSTABLE]
         self._assisted = (
             mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, self.assisted_body)
             if self.assisted_body
             else 0
         )
+        self._bind_views()
         self._steps = 0
-        self._states: list[tuple[float, float, float, float]] = []
         self._start_x = 0.0
 
-    # The hook ------------------------------------------------------------------------------
+    # Views and pickling --------------------------------------------------------------------
+    _VIEWS: ClassVar[tuple[str, ...]] = ("_warnings", "_ctrl", "_qpos", "_gait_sensors")
+    """Attributes that view into `data` (set by `_bind_views`): pickle would copy them, so
+    `__getstate__` drops them and `__setstate__` binds them again."""
+
+    def _bind_views(self) -> None:
+        """Keep views into `data` that every step reads: a `data.<field>` access makes a new
+        numpy array each time. Subclasses extend it and `_VIEWS`."""
+        data = self.data
+        self._warnings = [data.warning[w] for w in _UNSTABLE]
+        self._ctrl = data.ctrl
+        self._qpos = data.qpos
+        self._gait_sensors = self.gait.sensors(data)
+
     def __getstate__(self) -> dict[str, Any]:
-        """Everything but the views into MjData's warning table, which pickle cannot hold and
-        `__setstate__` takes again: a trainer checkpoints the environment mid-episode."""
+        """Everything but the views into MjData: a trainer checkpoints the environment
+        mid-episode."""
         state = self.__dict__.copy()
-        del state["_warnings"]
+        for name in self._VIEWS:
+            del state[name]
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self._warnings = [self.data.warning[w] for w in _UNSTABLE]
+        self._bind_views()
+
+    # The hook ------------------------------------------------------------------------------
 
     @property
     def assistance(self) -> Assistance | None:
@@ -190,7 +212,17 @@ class WalkerEnv(MujocoEnv):
 
     def _simulate(self) -> None:
         """The control step's physics substeps."""
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        self._advance(self.frame_skip)
+
+    def _advance(self, substeps: int) -> None:
+        """`substeps` physics steps from a state whose mj_step1 has run, ending with mj_step1 of
+        the new state (module docstring): mj_step2 of the pending substep, whole mj_steps, then
+        mj_step1."""
+        model, data = self.model, self.data
+        mujoco.mj_step2(model, data)
+        if substeps > 1:
+            mujoco.mj_step(model, data, nstep=substeps - 1)
+        mujoco.mj_step1(model, data)
 
     def _touchdown(self) -> bool | None:
         """Whether the swing foot struck in this step, for an environment that detects heel
@@ -212,9 +244,8 @@ class WalkerEnv(MujocoEnv):
     # Gymnasium API ---------------------------------------------------------------------------
     def _begin_episode(self, stance: int) -> NDArray[np.float32]:
         """Call at the end of `reset_model`, once the state is set (and mj_forward has run)."""
-        state = self.gait.reset(self.data, stance)
+        state = self.gait.reset(self._gait_sensors, stance)
         self._rewards.reset(state, self._hip_x())
-        self._states = [state]
         self._steps = 0
         self._start_x = self._stance_foot_x()
         self._warning_count = sum(w.number for w in self._warnings)
@@ -224,9 +255,9 @@ class WalkerEnv(MujocoEnv):
         return self._observation()
 
     def _get_reset_info(self) -> dict[str, Any]:
-        return self._step_info(False)
+        return self._step_info(False, self._hip_x())
 
-    def _step_info(self, touchdown: bool, hip_x: float | None = None) -> dict[str, Any]:
+    def _step_info(self, touchdown: bool, hip_x: float) -> dict[str, Any]:
         theta1, theta2, dtheta1, dtheta2 = self.gait.state
         return {
             "theta1": theta1,
@@ -235,9 +266,21 @@ class WalkerEnv(MujocoEnv):
             "dtheta2": dtheta2,
             "stance": self.gait.stance,
             "touchdown": touchdown,
-            "x_position": self._hip_x() if hip_x is None else hip_x,
+            "x_position": hip_x,
             "unstable": False,
         }
+
+    def set_state(self, qpos: NDArray[np.float64], qvel: NDArray[np.float64]) -> None:
+        """Gymnasium's `set_state` (qpos, qvel, then mj_forward) without its copies: episodes of
+        a falling learner can be a few dozen steps long, so resets count."""
+        if qpos.shape != (self.model.nq,) or qvel.shape != (self.model.nv,):
+            raise ValueError(
+                f"qpos and qvel must have shapes ({self.model.nq},) and ({self.model.nv},), "
+                f"got {qpos.shape} and {qvel.shape}"
+            )
+        self._qpos[:] = qpos
+        self.data.qvel[:] = qvel
+        mujoco.mj_forward(self.model, self.data)
 
     def _clip(self, action: Any) -> list[float]:
         if isinstance(action, np.ndarray) and action.ndim == 1:
@@ -256,7 +299,7 @@ class WalkerEnv(MujocoEnv):
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         clipped = self._clip(action)
-        model, data = self.model, self.data
+        data = self.data
         effort = self._apply_action(clipped)
         if self._assistance is not None:
             force, torque = self._assistance.wrench(self.body_state())
@@ -266,22 +309,21 @@ class WalkerEnv(MujocoEnv):
         self._before_physics()
         self._simulate()
         self._steps += 1
-        count = self._warnings[0].number + self._warnings[1].number + self._warnings[2].number
-        if count != self._warning_count or not math.isfinite(data.qacc[0]):
+        # MuJoCo warns (and resets the state) on any NaN, infinite or huge qpos, qvel or qacc
+        warnings = self._warnings
+        count = warnings[0].number + warnings[1].number + warnings[2].number
+        if count != self._warning_count:
             self._warning_count = count
             return self._unstable_step()
-        refresh_kinematics(model, data)
-        touchdown = self.gait.update(data, self._touchdown())
+        touchdown = self.gait.update(self._gait_sensors, self._touchdown())
         state = self.gait.state
-        self._states.append(state)
         fell = self._fallen()
         truncated = not fell and self._steps >= self._max_steps
         ended = fell or truncated
         final = self._stance_foot_x() - self._start_x if ended else None
         hip_x = self._hip_x()
-        reward, terms = self._rewards(state, hip_x, clipped, effort, fell, final)
         info = self._step_info(touchdown, hip_x)
-        info.update(terms)
+        reward = self._rewards(state, hip_x, clipped, effort, fell, final, info)
         if ended:
             info.update(self._summary(final))
         if self.render_mode == "human":
@@ -290,7 +332,7 @@ class WalkerEnv(MujocoEnv):
 
     def _unstable_step(self) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         mujoco.mj_forward(self.model, self.data)  # MuJoCo has reset the state: make it current
-        info = self._step_info(False)
+        info = self._step_info(False, self._hip_x())
         info["unstable"] = True
         info.update(dict.fromkeys(self._rewards.keys, 0.0))
         info.update(self._summary(self._stance_foot_x() - self._start_x))
@@ -300,13 +342,10 @@ class WalkerEnv(MujocoEnv):
     def _summary(self, distance: float) -> dict[str, Any]:
         """The episode's figures, in `info` at its last step."""
         elapsed = self._steps * self.dt
-        states = self._states
         return {
             "distance": distance,
             "mean_speed": distance / elapsed,
             "steps_taken": self.gait.touchdowns,
-            "cycle_adherence": (
-                cycle_adherence(states, self._rewards.automaton) if len(states) > 1 else 0.0
-            ),
+            "cycle_adherence": self._rewards.adherence,
             "episode_time": elapsed,
         }

@@ -66,7 +66,8 @@ def test_actions_are_float32_in_bounds():
     batch, _ = agent.predict(np.stack([obs, -obs, np.zeros(OBS_DIM)]))
     assert state is None and batch.shape == (3, ACT_DIM)
     np.testing.assert_allclose(single, agent.act(obs, explore=False), rtol=1e-6)
-    np.testing.assert_allclose(batch[0], single, rtol=1e-6)
+    # a batch takes other matrix-product kernels: equal to float32 rounding of actions in [-1, 1]
+    np.testing.assert_allclose(batch[0], single, rtol=1e-6, atol=1e-6)
 
 
 def test_spaces_are_checked():

@@ -11,7 +11,6 @@ from gymnasium.utils.env_checker import check_env
 
 import rl
 from controllers.assistance import Assistance, ConstantWrench
-from rl.gait_phase import refresh_kinematics
 from rl.reward_terms import HARNACK_WEIGHTS, TERMS
 
 ENV_IDS = list(rl.ENV_IDS)
@@ -35,6 +34,18 @@ def _mimo_assets(request, monkeypatch):
 
 def make(env_id, **kwargs):
     return gym.make(env_id, **kwargs).unwrapped
+
+
+def passive_goswami(**kwargs):
+    """The unactuated compass of the goswami preset, started on its passive limit cycle."""
+    return make(
+        "guidewalk/Compass-v0",
+        params="goswami",
+        slope=0.0525,
+        torque_range=(0.0, 0.0),
+        start_state=GOSWAMI_FIXED_POINT,
+        **kwargs,
+    )
 
 
 def still(env):
@@ -218,15 +229,7 @@ def test_compass_angles_are_its_hinge_angles_and_rates():
 
 
 def test_compass_swaps_legs_at_heel_strike():
-    env = make(
-        "guidewalk/Compass-v0",
-        params="goswami",
-        slope=0.0525,
-        torque_range=(0.0, 0.0),
-        start_state=GOSWAMI_FIXED_POINT,
-        rewards={"or": 1.0},
-        episode_duration=3.0,
-    )
+    env = passive_goswami(rewards={"or": 1.0}, episode_duration=3.0)
     env.reset(seed=0)
     strikes = []
     for _ in range(300):
@@ -239,6 +242,51 @@ def test_compass_swaps_legs_at_heel_strike():
     assert strikes == [1, 0, 1, 0]
     assert truncated and info["steps_taken"] == 4
     assert info["cycle_adherence"] > 0.9
+
+
+def test_cycle_adherence_is_that_of_the_episode_states():
+    """The episode's adherence, counted step by step, against the toolbox's over its states:
+    under the paper's automaton (no self-loops) the passive gait follows it on few steps."""
+    from toolbox.rewards import cycle_adherence
+
+    env = passive_goswami(automaton="paper", episode_duration=1.5)
+    _, info = env.reset(seed=0)
+    states = []
+    truncated = False
+    while not truncated:
+        states.append([info[k] for k in ("theta1", "theta2", "dtheta1", "dtheta2")])
+        *_, truncated, info = env.step(np.zeros(2, np.float32))
+    states.append([info[k] for k in ("theta1", "theta2", "dtheta1", "dtheta2")])
+    expected = cycle_adherence(states, "paper")
+    assert 0.0 < expected < 0.2
+    assert info["cycle_adherence"] == pytest.approx(expected, abs=1e-12)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ["guidewalk/InfantPlanar-v0", "guidewalk/Bolt-v0"])
+def test_physics_substeps_are_those_of_mj_step(env_id):
+    """The step split at mj_step1/mj_step2 (rl.walker_env) integrates bit for bit as
+    mj_step(nstep=frame_skip) does, falls and contacts included, and leaves the gait phase's
+    position and velocity sensors those of the new state."""
+    env = make(env_id)
+    env.reset(seed=0)
+    model, data = env.model, env.data
+    twin, probe = mujoco.MjData(model), mujoco.MjData(model)
+    mujoco.mj_copyData(twin, model, data)
+    rng = np.random.default_rng(1)
+    contacts = 0
+    for _ in range(100):
+        env.step(rng.uniform(-1.0, 1.0, model.nu).astype(np.float32))
+        twin.ctrl[:] = data.ctrl
+        mujoco.mj_step(model, twin, nstep=env.frame_skip)
+        assert np.array_equal(data.qpos, twin.qpos) and np.array_equal(data.qvel, twin.qvel)
+        contacts += twin.ncon
+        mujoco.mj_copyData(probe, model, twin)
+        mujoco.mj_forward(model, probe)
+        frames = env.gait.sensors(probe)[:24]  # foot and hip positions and velocities
+        np.testing.assert_array_equal(env.gait.values[:24], frames)
+    assert contacts > 100
+    env.close()
 
 
 @pytest.mark.parametrize("env_id", ["guidewalk/InfantPlanar-v0", "guidewalk/Infant-v0"])
@@ -258,8 +306,8 @@ def test_gait_phase_rates_are_the_derivatives_of_the_angles(env_id):
             data.qpos[:] = qpos
             mujoco.mj_integratePos(model, data.qpos, qvel, h)
             data.qvel[:] = qvel
-            refresh_kinematics(model, data)
-            gait.update(data)
+            mujoco.mj_step1(model, data)
+            gait.update(gait.sensors(data))
             angles.append(np.array(gait.state))
         finite_difference = (angles[2][:2] - angles[0][:2]) / 2e-6
         np.testing.assert_allclose(angles[1][2:], finite_difference, rtol=1e-5, atol=1e-6)

@@ -65,10 +65,15 @@ def orthant_code(x: ArrayLike) -> int:
     """The orthant code 0..15 of one state; cheap enough for every env step.
 
     An array is turned into Python floats first: four comparisons of numpy scalars cost about
-    15 times as much.
+    15 times as much; conditional expressions cost a third of bool arithmetic.
     """
     theta1, theta2, dtheta1, dtheta2 = x.tolist() if isinstance(x, np.ndarray) else x
-    return int(8 * (theta1 > 0) + 4 * (theta2 > 0) + 2 * (dtheta1 > 0) + (dtheta2 > 0))
+    return (
+        (8 if theta1 > 0 else 0)
+        + (4 if theta2 > 0 else 0)
+        + (2 if dtheta1 > 0 else 0)
+        + (1 if dtheta2 > 0 else 0)
+    )
 
 
 def orthant(x: ArrayLike) -> str:

@@ -65,19 +65,24 @@ class OrthantReward:
     four comparisons and one look-up in a flat table of Python floats.
 
     Call `reset(x0)` at the start of each episode, then `reward = r(x)` after every env step with
-    the post-swap state.
+    the post-swap state. It counts the transitions since the reset and those that followed the
+    automaton, so that an environment has the episode's `cycle_adherence` without keeping its
+    states.
     """
 
-    __slots__ = ("_prev", "_table", "automaton")
+    __slots__ = ("_prev", "_table", "automaton", "followed", "transitions")
 
     def __init__(self, automaton: Automaton | str = DEFAULT_AUTOMATON) -> None:
         self.automaton = get_automaton(automaton)
         self._table: tuple[float, ...] = tuple(reward_table(self.automaton).ravel().tolist())
         self._prev: int | None = None
+        self.followed = 0
+        self.transitions = 0
 
     def reset(self, x0: ArrayLike) -> None:
         """Start an episode at state x0 (no reward for it: there is no previous state)."""
         self._prev = orthant_code(x0)
+        self.followed = self.transitions = 0
 
     def __call__(self, x: ArrayLike) -> float:
         if self._prev is None:
@@ -85,7 +90,15 @@ class OrthantReward:
         code = orthant_code(x)
         reward = self._table[16 * self._prev + code]
         self._prev = code
+        self.transitions += 1
+        if reward > 0.0:
+            self.followed += 1
         return reward
+
+    @property
+    def adherence(self) -> float:
+        """`cycle_adherence` of the states since the reset (0 before the first transition)."""
+        return self.followed / self.transitions if self.transitions else 0.0
 
 
 def forward_reward(x_hip_t: float, x_hip_prev: float) -> float:
