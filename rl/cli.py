@@ -23,7 +23,10 @@ def register(
         action="store_true",
         help="also walk the cycle passively in MuJoCo (guidewalk/Compass-v0) from its fixed point",
     )
-    compass.set_defaults(run=_with_mujoco(compass.get_default("run")))
+    compass.set_defaults(
+        run=_with_mujoco(compass.get_default("run")),
+        render=_render_with_mujoco(compass.get_default("render")),
+    )
 
     baseline = subparsers.add_parser("baseline", help="model-based baselines")
     targets = baseline.add_subparsers(dest="target", required=True, metavar="TARGET")
@@ -191,6 +194,24 @@ def _with_mujoco(run):
         return result
 
     return run_with_mujoco
+
+
+def _render_with_mujoco(render):
+    def render_with_mujoco(result: dict[str, Any]) -> str:
+        text = render(result)
+        if "mujoco" not in result:
+            return text
+        walk = result["mujoco"]
+        width = max(map(len, walk))
+        lines = [
+            f"  {key.ljust(width)}  {value:.6g}"
+            if isinstance(value, float)
+            else f"  {key.ljust(width)}  {value}"
+            for key, value in walk.items()
+        ]
+        return "\n".join([text, "MuJoCo passive walk:", *lines])
+
+    return render_with_mujoco
 
 
 def _baseline_compass(args: argparse.Namespace) -> dict[str, Any]:

@@ -89,8 +89,6 @@ def _analyze_compass(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _render_compass(result: dict[str, Any]) -> str:
-    from guidewalk import format_table
-
     labels = ("theta1", "theta2", "dtheta1", "dtheta2")
     lines = [
         f"Passive limit cycle of the compass walker ({result['slope']:.4g} rad slope)",
@@ -108,8 +106,6 @@ def _render_compass(result: dict[str, Any]) -> str:
         f"  multipliers  {multipliers}",
         f"  stable       {'yes' if result['stable'] else 'no'}",
     ]
-    if "mujoco" in result:
-        lines += ["MuJoCo passive walk:", format_table(result["mujoco"], indent=2)]
     if "figure" in result:
         lines.append(f"figure: {result['figure']}")
     return "\n".join(lines)
