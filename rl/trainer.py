@@ -83,24 +83,31 @@ TARGET_SPEED = {"compass": 0.8, "infant-planar": 0.5, "infant": 0.5, "bolt": 0.5
 
 CURRICULUM: dict[str, dict[str, Any]] = {
     # Yu's parameters assume thousands of iterations: steps of at most 10 % of |x| need about 90
-    # searches to reach |x| < 1e-4 |x0|, while 100k steps at eval_every = 5000 give 16. For the
-    # compass, at most half of |x| per search, and components below 2 % of |x0| (or |x| below
-    # 5 % of it) are zeroed, so that the help can be gone within the budget and the policy
-    # trains its last tens of thousands of steps on the dynamics it is evaluated on. A stage
-    # is searched after at most 2 iterations even below the advance level (Yu's cap is 100
-    # iterations of thousands): the retain level still guards every step down.
+    # searches to reach |x| < 1e-4 |x0|, while 100k steps at eval_every = 5000 give 19. The
+    # compass needs the help gone early: DDPG learns to lean on the balance "catch", and only
+    # unassisted training makes a gait. So a search may step straight to x = 0, one runs after
+    # every iteration (the retain level still guards each step down), and |x| below a quarter
+    # of |x0| counts as none. Measured at 100k steps (WARMUP 0.05), seeds 0-4: the help is gone
+    # at 5k-55k steps; best unassisted evaluations 11.0, 9.9, 9.3, 8.6, 6.9 m without a fall
+    # (median 9.3 m; the virtual-gravity gait walks 7.65 m); final policies fall on seeds 0-2
+    # (best_policy.pt keeps the gait). Seeds 5-7: 6.5 m, 8.5 m and none (x stalls at 0.26 |x0|).
+    # Steps of half |x| gave 6.9, 6.0, 8.1 m on seeds 0-2; tolerances of 0.05 and 0.1 |x0| let
+    # the search stall at |x| ~ 0.2 |x0|, where the policy still needs the catch.
     "compass": {
-        "max_step_fraction": 0.5,
-        "zero_tolerance": 0.02,
-        "epsilon": 0.05,
-        "max_stage_iterations": 2,
+        "max_step_fraction": 1.0,
+        "zero_tolerance": 0.25,
+        "epsilon": 0.25,
+        "max_stage_iterations": 1,
     },
 }
 """Per robot, `CurriculumParams` fields that replace Yu's defaults (schedule_params override)."""
 
-WARMUP = {"compass": 0.1}
+WARMUP = {"compass": 0.05}
 """Per robot, the share of `steps` trained at x0 before the curriculum starts, where it is not
-20 %: the compass gets a gait with help within 10k steps."""
+20 %: the compass's curriculum may start after the first iteration (5k of 100k steps); its
+reference return is measured then, or later while it is not yet positive. With 10 % instead,
+seed 1 walked at best 4.4 m rather than 9.9 m; seeds 0, 2 and 3 ran the same (as far as
+checked), since their help first steps down at 10k steps or later anyway."""
 
 BALANCE = {"compass": (0.97, True)}
 """Per robot, (target height (m), support only) of the parent's balance where the standing

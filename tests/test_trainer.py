@@ -8,7 +8,15 @@ import pytest
 
 import guidewalk
 from rl.ddpg import DDPGConfig
-from rl.trainer import CHECKPOINT, CheckpointError, TrainConfig, Trainer, evaluate_run, train
+from rl.trainer import (
+    CHECKPOINT,
+    CURRICULUM,
+    CheckpointError,
+    TrainConfig,
+    Trainer,
+    evaluate_run,
+    train,
+)
 
 TIMING = ("steps_per_s", "wall_time")
 
@@ -117,4 +125,6 @@ def test_compass_parent_is_the_environments_walkers(tmp_path):
     trainer = Trainer(tiny(300), tmp_path)
     assert trainer.mass == pytest.approx(2.0)  # Harnack's walker, not the registry's 20 kg
     assert trainer.parent.standing_height == pytest.approx(0.97) and trainer.parent.support_only
-    assert trainer.schedule.params["max_step_fraction"] == 0.5
+    assert (
+        trainer.schedule.params["max_step_fraction"] == CURRICULUM["compass"]["max_step_fraction"]
+    )
