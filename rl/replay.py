@@ -144,18 +144,17 @@ def run_replay(
 ) -> Replay:
     """A rollout of a training run's final policy: unassisted (as `guidewalk evaluate`), or
     helped by the run's parent system at strength `assistance` = (balance, propulsion)."""
-    from rl.trainer import Trainer, env_description, load_policy, make_env
+    from rl.trainer import env_description, load_policy, make_env, parent_system
 
     agent, config = load_policy(run_dir)
-    if assistance is None:
-        env = make_env(config)
-    else:
+    env = make_env(config)
+    if assistance is not None:
         if config.parent == "none":
+            env.close()
             raise ValueError(f"{run_dir} was trained without a parent system to assist with")
-        trainer = Trainer(config, run_dir)  # builds the run's parent system and environments
-        trainer.parent.strength = np.asarray(assistance, dtype=float)
-        env = trainer.eval_env
-        env.unwrapped.set_assistance(trainer.parent)
+        parent = parent_system(config, env)
+        parent.strength = np.asarray(assistance, dtype=float)
+        env.unwrapped.set_assistance(parent)
     try:
         description = env_description(env) or get_robot(config.robot).description()
         return record_rollout(env, lambda obs: agent.predict(obs)[0], description, seed)

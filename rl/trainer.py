@@ -11,6 +11,7 @@ the same seed, a resumed run's learning curve equals an uninterrupted one on CPU
 
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import os
@@ -43,6 +44,7 @@ __all__ = [
     "evaluate_run",
     "load_policy",
     "make_env",
+    "parent_system",
     "reward_weights",
     "train",
 ]
@@ -213,16 +215,10 @@ class Trainer:
         self.out = Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         c = config
-        self.eval_env = self._make_env(None)
-        # the parent's gains and the body's mass are the environment's walker's, which need not
-        # be the registry's default (the compass environment's is Harnack's, a tenth of it)
-        self.description = env_description(self.eval_env)
-        self.body = body_properties(c.robot, self.description)
-        tuned = c.parent == "tuned"
-        self._gains = tune_parent(c.robot, description=self.description) if tuned else None
-        self.parent = self._parent_system() if tuned else None
-        self.env = self._make_env(self.parent)
-        self.mass = self.body.mass
+        self.eval_env = make_env(c)
+        self.mass = body_properties(c.robot, env_description(self.eval_env)).mass
+        self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
+        self.env = make_env(c, self.parent)
         self.agent = DDPG((self.env.observation_space, self.env.action_space), c.ddpg, c.seed)
         self.schedule = self._make_schedule()
         self._apply(self.schedule.x)
@@ -236,21 +232,6 @@ class Trainer:
         self._writer = None
 
     # -- construction ------------------------------------------------------------------------
-
-    def _parent_system(self) -> ParentSystem:
-        c = self.config
-        speed = TARGET_SPEED.get(c.robot, 0.5) if c.target_speed is None else c.target_speed
-        height, support = BALANCE.get(c.robot, (self.body.standing_height, False))
-        return ParentSystem(
-            self._gains,
-            height if c.balance_height is None else c.balance_height,
-            target_speed=speed,
-            strength=c.x0,
-            support_only=support if c.support_only is None else c.support_only,
-        )
-
-    def _make_env(self, assistance: ParentSystem | None) -> gym.Env:
-        return make_env(self.config, assistance)
 
     def _make_schedule(self) -> Schedule:
         """The configured schedule from x0; with no parent, a constant zero."""
@@ -357,7 +338,7 @@ class Trainer:
         c = self.config
         env = self.eval_env.unwrapped
         if assistance is not None and self.parent is not None:
-            helper = self._parent_system()
+            helper = copy.deepcopy(self.parent)  # its own state, beside the training env's
             helper.strength = assistance
             env.set_assistance(helper)
         else:
@@ -470,6 +451,24 @@ def make_env(config: TrainConfig, assistance: ParentSystem | None = None) -> gym
         automaton=config.automaton,
         assistance=assistance,
         **dict(config.env_kwargs),
+    )
+
+
+def parent_system(config: TrainConfig, env: gym.Env) -> ParentSystem:
+    """The run's parent system at strength x0, its gains tuned for the walker of `env`, which
+    need not be the registry's default (the compass environment's is Harnack's, a tenth of its
+    mass); targets from the configuration, else the robot's TARGET_SPEED and BALANCE."""
+    c = config
+    description = env_description(env)
+    body = body_properties(c.robot, description)
+    speed = TARGET_SPEED.get(c.robot, 0.5) if c.target_speed is None else c.target_speed
+    height, support = BALANCE.get(c.robot, (body.standing_height, False))
+    return ParentSystem(
+        tune_parent(c.robot, description=description),
+        height if c.balance_height is None else c.balance_height,
+        target_speed=speed,
+        strength=c.x0,
+        support_only=support if c.support_only is None else c.support_only,
     )
 
 
