@@ -46,9 +46,11 @@ def register(
         help="env steps/s with random actions against the physics alone, and their ratio",
     )
     env.add_argument("--robot", default="infant-planar", choices=BENCH_ROBOTS)
-    env.add_argument("--steps", type=int, default=5000)
-    env.add_argument("--repeats", type=int, default=3)
-    env.add_argument("--seed", type=int, default=0)
+    env.add_argument("--steps", type=int, default=5000, help="env steps per repeat")
+    env.add_argument(
+        "--repeats", type=int, default=3, help="runs; the one with the lowest overhead counts"
+    )
+    env.add_argument("--seed", type=int, default=0, help="seed of the random actions")
     env.set_defaults(run=_bench_env)
     train = subparsers.add_parser(
         "train",
@@ -97,18 +99,27 @@ def register(
         parents=[common],
         help="the paper's four models (p+or, or, p+for, for) over seeds: table and figure",
     )
-    experiment.add_argument("--robot", default="compass")
-    experiment.add_argument("--seeds", type=int, default=5)
-    experiment.add_argument("--steps", type=int, default=100_000)
-    experiment.add_argument("--models", default="p+or,or,p+for,for")
+    experiment.add_argument("--robot", default="compass", help="robot name (default: compass)")
+    experiment.add_argument("--seeds", type=int, default=5, help="seeds 0..K-1 per model")
+    experiment.add_argument("--steps", type=int, default=100_000, help="steps per run")
+    experiment.add_argument(
+        "--models", default="p+or,or,p+for,for", help="comma-separated models to run"
+    )
     experiment.add_argument(
         "--schedule",
         default="curriculum",
         choices=("curriculum", "linear", "exponential", "constant"),
+        help="how the parent's help is withdrawn in the p+ models",
     )
-    experiment.add_argument("--eval-every", type=int, default=5_000)
-    experiment.add_argument("--net", default="64,64")
-    experiment.add_argument("--threshold", type=float, help="walking distance in 10 s (m)")
+    experiment.add_argument(
+        "--eval-every", type=int, default=5_000, help="steps between unassisted evaluations"
+    )
+    experiment.add_argument("--net", default="64,64", help="hidden layer widths")
+    experiment.add_argument(
+        "--threshold",
+        type=float,
+        help="unassisted distance in 10 s (m) that counts as walking (default: the robot's)",
+    )
     experiment.add_argument("--backend", default="local", choices=("local", "ray"))
     experiment.add_argument("--workers", type=int, help="local processes (default: cores)")
     experiment.add_argument("--address", help="Ray cluster address (default: a local instance)")
@@ -120,9 +131,11 @@ def register(
         parents=[common],
         help="DDPG update throughput against Stable-Baselines3's DDPG at identical settings",
     )
-    bench_train.add_argument("--robot", default="infant-planar")
-    bench_train.add_argument("--net", default="400,300")
-    bench_train.add_argument("--steps", type=int, default=3000)
+    bench_train.add_argument("--robot", default="infant-planar", help="robot name")
+    bench_train.add_argument("--net", default="400,300", help="hidden layer widths")
+    bench_train.add_argument(
+        "--steps", type=int, default=3000, help="timed training steps of each implementation"
+    )
     bench_train.set_defaults(run=_bench_train)
     demo = subparsers.add_parser(
         "demo",
