@@ -83,6 +83,12 @@ TARGET_SPEED = {"compass": 0.8, "infant-planar": 0.5, "infant": 0.5, "bolt": 0.5
 """Walking speed (m/s) the parent leads towards: the virtual-gravity compass walks at about
 0.8 m/s; a toddler at about 0.5 m/s."""
 
+_WITHDRAW_WITHIN_BUDGET = {
+    "max_step_fraction": 1.0,
+    "zero_tolerance": 0.25,
+    "epsilon": 0.25,
+    "max_stage_iterations": 1,
+}
 CURRICULUM: dict[str, dict[str, Any]] = {
     # Yu's parameters assume thousands of iterations: steps of at most 10 % of |x| need about 90
     # searches to reach |x| < 1e-4 |x0|, while 100k steps at eval_every = 5000 give 19. The
@@ -95,12 +101,10 @@ CURRICULUM: dict[str, dict[str, Any]] = {
     # (best_policy.pt keeps the gait). Seeds 5-7: 6.5 m, 8.5 m and none (x stalls at 0.26 |x0|).
     # Steps of half |x| gave 6.9, 6.0, 8.1 m on seeds 0-2; tolerances of 0.05 and 0.1 |x0| let
     # the search stall at |x| ~ 0.2 |x0|, where the policy still needs the catch.
-    "compass": {
-        "max_step_fraction": 1.0,
-        "zero_tolerance": 0.25,
-        "epsilon": 0.25,
-        "max_stage_iterations": 1,
-    },
+    "compass": _WITHDRAW_WITHIN_BUDGET,
+    # The infant's 500k steps give 80 iterations after its warm-up, still too few for Yu's
+    # steps: the compass's parameters, not tuned for the infant.
+    "infant-planar": _WITHDRAW_WITHIN_BUDGET,
 }
 """Per robot, `CurriculumParams` fields that replace Yu's defaults (schedule_params override)."""
 
