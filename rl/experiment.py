@@ -32,6 +32,7 @@ __all__ = [
     "read_curve",
     "run_experiment",
     "summarise_experiment",
+    "walking_record",
 ]
 
 MODELS: dict[str, dict[str, str]] = {
@@ -42,8 +43,10 @@ MODELS: dict[str, dict[str, str]] = {
 }
 """The paper's models: Model_p+or is the guide model, the other three its controls."""
 
-WALKING_THRESHOLD = {"compass": 5.0}
-"""Unassisted distance in 10 s (m) that counts as walking; 3 m for robots not listed."""
+WALKING_THRESHOLD = {"compass": 7.65}
+"""Unassisted distance in 10 s (m) that counts as walking; 3 m for robots not listed (the
+infant's target). The compass's is the virtual-gravity walker's (`guidewalk baseline compass`),
+which Model p+or should match."""
 
 TABLE_METRICS = (
     "distance_10s",
@@ -157,9 +160,15 @@ def read_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
-def _steps_to_walk(steps: np.ndarray, distance: np.ndarray, threshold: float) -> float:
-    reached = np.flatnonzero(distance >= threshold)
-    return float(steps[reached[0]]) if reached.size else float("nan")
+def walking_record(path: Path, threshold: float) -> tuple[float, float]:
+    """From a run's progress.csv: the first step whose unassisted evaluation walked at least
+    `threshold` m without a fall (NaN if none did), and the farthest evaluation without a fall
+    (the run's best_policy.pt; 0 if every one fell)."""
+    with path.open(newline="") as handle:
+        rows = [r for r in csv.DictReader(handle) if float(r["eval_fell"]) == 0.0]
+    reached = [int(r["step"]) for r in rows if float(r["eval_distance"]) >= threshold]
+    best = max((float(r["eval_distance"]) for r in rows), default=0.0)
+    return (float(reached[0]) if reached else float("nan")), best
 
 
 def summarise_experiment(
@@ -180,10 +189,15 @@ def summarise_experiment(
         curves[model] = [
             read_curve(out / model / f"seed{seed}" / "progress.csv") for seed in range(seeds)
         ]
-        reached = [_steps_to_walk(s, d, threshold) for s, d in curves[model]]
+        records = [
+            walking_record(out / model / f"seed{seed}" / "progress.csv", threshold)
+            for seed in range(seeds)
+        ]
+        reached = [steps for steps, _ in records]
         row: dict[str, Any] = {
             "steps_to_walk": confidence_interval(reached),
             "seeds_walking": int(np.isfinite(reached).sum()),
+            "best_distance": confidence_interval([best for _, best in records]),
         }
         for metric in TABLE_METRICS:
             row[metric] = confidence_interval([run[metric] for run in runs])
@@ -202,7 +216,7 @@ def summarise_experiment(
 
 
 def _write_tables(out: Path, table: dict[str, dict[str, Any]], threshold: float) -> None:
-    columns = ["steps_to_walk", "seeds_walking", *TABLE_METRICS]
+    columns = ["steps_to_walk", "seeds_walking", "best_distance", *TABLE_METRICS]
     with (out / "table.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["model", *[f"{c}_{p}" for c in columns for p in ("mean", "ci95")]])
@@ -213,7 +227,10 @@ def _write_tables(out: Path, table: dict[str, dict[str, Any]], threshold: float)
                 cells += value if isinstance(value, list) else [value, ""]
             writer.writerow([model, *cells])
     lines = [
-        f"Unassisted, 10-s episodes; walking = at least {threshold:g} m. Mean +- 95 % CI.",
+        f"Unassisted, 10-s episodes; walking = at least {threshold:g} m without a fall. Mean +- "
+        "95 % CI over the seeds (steps_to_walk over the seeds that walked). steps_to_walk and "
+        "best_distance (the farthest evaluation without a fall, best_policy.pt) come from the "
+        "learning curve; the other columns from a rollout of the final policy.",
         "",
         "| model | " + " | ".join(columns) + " |",
         "|---" * (len(columns) + 1) + "|",

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rl.ddpg import DDPGConfig
-from rl.experiment import MODELS, confidence_interval, run_experiment
+from rl.experiment import MODELS, confidence_interval, run_experiment, walking_record
 from rl.trainer import TrainConfig
 
 BASE = TrainConfig(
@@ -28,6 +28,16 @@ def test_confidence_interval_matches_student_t():
     assert all(np.isnan(confidence_interval([float("nan")])))
 
 
+def test_walking_counts_only_evaluations_without_a_fall(tmp_path):
+    progress = tmp_path / "progress.csv"
+    progress.write_text(
+        "step,eval_distance,eval_fell\n5000,8.0,1\n10000,4.0,0\n15000,7.7,0\n20000,9.0,1\n"
+    )
+    assert walking_record(progress, 7.65) == (15000.0, 7.7)
+    steps, best = walking_record(progress, 8.0)
+    assert math.isnan(steps) and best == 7.7
+
+
 def test_local_experiment_writes_table_and_figure(tmp_path):
     summary = run_experiment(
         BASE, seeds=2, out=tmp_path, models=("p+or", "for"), workers=2, threshold=0.5
@@ -35,6 +45,7 @@ def test_local_experiment_writes_table_and_figure(tmp_path):
     assert set(summary["table"]) == {"p+or", "for"}
     row = summary["table"]["p+or"]
     assert len(row["distance_10s"]) == 2 and 0 <= row["seeds_walking"] <= 2
+    assert row["best_distance"][0] >= 0.0
     for name in ("table.csv", "table.md", "learning_curves.png", "summary.json"):
         assert (tmp_path / name).stat().st_size > 0
     assert json.loads((tmp_path / "summary.json").read_text())["threshold"] == 0.5
