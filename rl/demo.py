@@ -3,11 +3,12 @@ evaluated unassisted."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
-from rl.experiment import plot_learning_curves, read_curve
-from rl.trainer import TrainConfig, evaluate_run, train
+from rl.experiment import WALKING_THRESHOLD, plot_learning_curves, read_curve, walking_record
+from rl.trainer import BEST_POLICY, TrainConfig, evaluate_run, train
 from toolbox.demo import render_demo as render_analysis
 from toolbox.demo import run_demo as run_analysis
 
@@ -15,8 +16,9 @@ __all__ = ["render_demo", "run_demo"]
 
 
 def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = True) -> dict:
-    """Analysis figures, a p+or training run in out/p+or, its unassisted evaluation and its
-    learning curve."""
+    """Analysis figures, a p+or training run in out/p+or, unassisted evaluations of its final
+    policy and of its best (best_policy.pt: DDPG can lose a gait it found), and its learning
+    curve."""
     out = Path(out)
     analysis = run_analysis(out)
     run = out / "p+or"
@@ -26,6 +28,9 @@ def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = Tr
         progress=progress,
     )
     evaluation = evaluate_run(run, episodes=1, seed=seed)
+    has_best = (run / BEST_POLICY).exists()  # absent if every evaluation fell
+    best = evaluate_run(run, episodes=1, seed=seed, best=True) if has_best else None
+    reached, _ = walking_record(run / "progress.csv", WALKING_THRESHOLD["compass"])
     curve = plot_learning_curves(
         {"p+or": [read_curve(run / "progress.csv")]}, out / "learning_curve.png"
     )
@@ -38,22 +43,38 @@ def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = Tr
             "policy": str(run / "policy.pt"),
         },
         "evaluation": evaluation,
+        "best_evaluation": best,
+        "steps_to_walk": reached,
+        "walking_threshold": WALKING_THRESHOLD["compass"],
         "learning_curve": str(curve),
     }
 
 
 def render_demo(result: dict[str, Any]) -> str:
-    e = result["evaluation"]
+    threshold, reached = result["walking_threshold"], result["steps_to_walk"]
     lines = [
         render_analysis(result["analysis"]),
         "",
         f"Model p+or on the compass walker: {result['training']['steps']} steps, "
         f"seed {result['training']['seed']}; policy {result['training']['policy']}",
-        f"  unassisted, 10 s: distance {e['distance_10s']:.2f} m, speed {e['mean_speed']:.2f} m/s,"
-        f" falls {e['falls']}, cycle adherence {e['cycle_adherence']:.2f}",
-        f"  step symmetry (length, time) {e['symmetry_index_length']:.3f}, "
-        f"{e['symmetry_index_time']:.3f}; period CV {e['step_period_cv']:.3f}; "
-        f"cost of transport {e['cost_of_transport']:.3f}",
-        f"  learning curve: {result['learning_curve']}",
+        f"  first walked {threshold:g} m unassisted without a fall at step {reached:.0f}"
+        if not math.isnan(reached)
+        else f"  never walked {threshold:g} m unassisted without a fall",
     ]
+    for label, e in (
+        ("final policy", result["evaluation"]),
+        ("best policy", result["best_evaluation"]),
+    ):
+        if e is None:
+            lines.append(f"  {label}: none (every evaluation fell)")
+            continue
+        lines += [
+            f"  {label}, unassisted, 10 s: distance {e['distance_10s']:.2f} m, speed "
+            f"{e['mean_speed']:.2f} m/s, falls {e['falls']}, cycle adherence "
+            f"{e['cycle_adherence']:.2f}",
+            f"    step symmetry (length, time) {e['symmetry_index_length']:.3f}, "
+            f"{e['symmetry_index_time']:.3f}; period CV {e['step_period_cv']:.3f}; "
+            f"cost of transport {e['cost_of_transport']:.3f}",
+        ]
+    lines.append(f"  learning curve: {result['learning_curve']}")
     return "\n".join(lines)

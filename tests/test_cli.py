@@ -88,5 +88,5 @@ def test_demo_writes_figure_and_summary(capsys, tmp_path):
     assert "Automaton 'paper'" in out and "sends O4 to +--- (not its target)" in out
     assert "sends O4 to O0 (the automaton's reset target)" in out
     assert "no violations: the limit cycle follows this automaton" in out
-    assert "Model p+or on the compass walker: 400 steps" in out
+    assert "Model p+or on the compass walker: 400 steps" in out and "final policy" in out
     assert (tmp_path / "learning_curve.png").exists() and (tmp_path / "p+or" / "policy.pt").exists()
