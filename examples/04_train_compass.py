@@ -1,10 +1,10 @@
 """Model p+or on the compass walker: DDPG with the parent system and the orthant reward.
 
-Trains with the parent's help withdrawn on the curriculum, evaluates the final policy without
-help, and writes the run's figures (learning curve, assistance schedule, orthant timeline and
-phase portrait of an unassisted rollout) into OUT/figures. The default (6k steps) takes about
-three minutes on two cores and is too short to walk well: `guidewalk demo` trains 100k.
---quick trains 600 steps, only to show the pipeline.
+Trains with the parent's help withdrawn on the curriculum, evaluates the final policy and the
+best one (best_policy.pt) without help, and writes the run's figures (learning curve, assistance
+schedule, orthant timeline and phase portrait of an unassisted rollout) into OUT/figures. The
+default, 100k steps, takes 2-6 minutes on two cores (seed 0 first walks the virtual-gravity
+baseline's 7.65 m at 50k steps). --quick trains 600 steps, only to show the pipeline.
 """
 
 import argparse
@@ -12,32 +12,33 @@ from pathlib import Path
 
 from rl.ddpg import DDPGConfig
 from rl.run_figures import write_run_figures
-from rl.trainer import TrainConfig, evaluate_run, train
+from rl.trainer import BEST_POLICY, TrainConfig, evaluate_run, train
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", type=Path, default=Path("out"))
-parser.add_argument("--steps", type=int, default=6_000)
+parser.add_argument("--steps", type=int, default=100_000)
 parser.add_argument("--seed", type=int, default=0)
 parser.add_argument("--quick", action="store_true")
 args = parser.parse_args()
 
-steps = 600 if args.quick else args.steps
+budget = (
+    {"steps": 600, "eval_every": 300, "ddpg": DDPGConfig(hidden=(32, 32))}
+    if args.quick
+    else {"steps": args.steps}
+)
 config = TrainConfig(
-    robot="compass",
-    reward="or",
-    parent="tuned",
-    schedule="curriculum",
-    steps=steps,
-    eval_every=300 if args.quick else 1_000,
-    seed=args.seed,
-    ddpg=DDPGConfig(hidden=(32, 32)) if args.quick else DDPGConfig(),
+    robot="compass", reward="or", parent="tuned", schedule="curriculum", seed=args.seed, **budget
 )
 run = args.out / "p+or"
 train(config, run, progress=not args.quick)
-evaluation = evaluate_run(run, episodes=1, seed=args.seed)
-print(
-    f"unassisted after {steps} steps: {evaluation['distance_10s']:.2f} m in 10 s, "
-    f"falls {evaluation['falls']}, cycle adherence {evaluation['cycle_adherence']:.2f}"
-)
+for label, best in (("final", False), ("best", True)):
+    if best and not (run / BEST_POLICY).exists():
+        print("best: none (every unassisted evaluation fell)")
+        continue
+    evaluation = evaluate_run(run, episodes=1, seed=args.seed, best=best)
+    print(
+        f"{label} policy, unassisted: {evaluation['distance_10s']:.2f} m in 10 s, "
+        f"falls {evaluation['falls']}, cycle adherence {evaluation['cycle_adherence']:.2f}"
+    )
 for name, path in write_run_figures(run, args.out / "figures", seed=args.seed).items():
     print(f"{name}: {path}")
