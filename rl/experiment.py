@@ -27,6 +27,7 @@ from rl.trainer import TrainConfig, evaluate_run, train
 __all__ = [
     "MODELS",
     "WALKING_THRESHOLD",
+    "best_so_far",
     "confidence_interval",
     "plot_learning_curves",
     "read_curve",
@@ -160,6 +161,15 @@ def read_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
+def best_so_far(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(steps, farthest unassisted evaluation without a fall up to each step; 0 before any)
+    of a run's progress.csv."""
+    with path.open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    walked = [float(r["eval_distance"]) if float(r["eval_fell"]) == 0.0 else 0.0 for r in rows]
+    return np.array([int(r["step"]) for r in rows]), np.maximum.accumulate([0.0, *walked])[1:]
+
+
 def walking_record(path: Path, threshold: float) -> tuple[float, float]:
     """From a run's progress.csv: the first step whose unassisted evaluation walked at least
     `threshold` m without a fall (NaN if none did), and the farthest evaluation without a fall
@@ -183,16 +193,14 @@ def summarise_experiment(
     learning-curve figure."""
     threshold = WALKING_THRESHOLD.get(robot, 3.0) if threshold is None else threshold
     table: dict[str, dict[str, Any]] = {}
-    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    curves: Curves = {}
+    best: Curves = {}
     for model in models:
         runs = [results[model, seed] for seed in range(seeds)]
-        curves[model] = [
-            read_curve(out / model / f"seed{seed}" / "progress.csv") for seed in range(seeds)
-        ]
-        records = [
-            walking_record(out / model / f"seed{seed}" / "progress.csv", threshold)
-            for seed in range(seeds)
-        ]
+        progress = [out / model / f"seed{seed}" / "progress.csv" for seed in range(seeds)]
+        curves[model] = [read_curve(path) for path in progress]
+        best[model] = [best_so_far(path) for path in progress]
+        records = [walking_record(path, threshold) for path in progress]
         reached = [steps for steps, _ in records]
         row: dict[str, Any] = {
             "steps_to_walk": confidence_interval(reached),
@@ -202,7 +210,7 @@ def summarise_experiment(
         for metric in TABLE_METRICS:
             row[metric] = confidence_interval([run[metric] for run in runs])
         table[model] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in row.items()}
-    figure = plot_learning_curves(curves, out / "learning_curves.png", threshold=threshold)
+    figure = plot_learning_curves(curves, out / "learning_curves.png", threshold, best)
     _write_tables(out, table, threshold)
     summary = {
         "robot": robot,
@@ -244,31 +252,37 @@ def _write_tables(out: Path, table: dict[str, dict[str, Any]], threshold: float)
     (out / "table.md").write_text("\n".join(lines) + "\n")
 
 
+Curves = dict[str, list[tuple[np.ndarray, np.ndarray]]]
+"""Per model, one (steps, unassisted distance) curve per seed."""
+
+
 def plot_learning_curves(
-    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]],
+    curves: Curves,
     path: str | Path,
     threshold: float | None = None,
+    best: Curves | None = None,
 ) -> Path:
-    """Mean unassisted distance against training steps per model, with a 95 % CI band."""
-    fig = Figure(figsize=(7.5, 4.5), layout="constrained")
-    ax = fig.subplots()
-    for model, runs in curves.items():
-        length = min(len(steps) for steps, _ in runs)
-        steps = runs[0][0][:length]
-        values = np.array([distance[:length] for _, distance in runs])
-        bands = [confidence_interval(column) for column in values.T]
-        mean = np.array([m for m, _ in bands])
-        half = np.array([h for _, h in bands])
-        ax.plot(steps, mean, label=f"{model} ({len(runs)} seeds)")
-        ax.fill_between(steps, mean - half, mean + half, alpha=0.2)
-    if threshold is not None:
-        ax.axhline(threshold, color="0.5", ls="--", lw=0.8, label=f"walking ({threshold:g} m)")
-    ax.set(
-        xlabel="environment steps",
-        ylabel="unassisted distance in 10 s [m]",
-        title="Mean learning curves (95 % confidence bands)",
-    )
-    ax.legend()
+    """Mean unassisted distance against training steps per model, with a 95 % CI band; with
+    `best`, a second panel of the same for the best evaluation without a fall so far (the
+    distance of best_policy.pt), which shows when each model first walks."""
+    panels = [(curves, "Mean learning curves (95 % confidence bands)")]
+    if best is not None:
+        panels.append((best, "Best evaluation without a fall so far (best_policy.pt)"))
+    fig = Figure(figsize=(7.5, 4.5 * len(panels)), layout="constrained")
+    for ax, (panel, title) in zip(np.atleast_1d(fig.subplots(len(panels))), panels, strict=True):
+        for model, runs in panel.items():
+            length = min(len(steps) for steps, _ in runs)
+            steps = runs[0][0][:length]
+            values = np.array([distance[:length] for _, distance in runs])
+            bands = [confidence_interval(column) for column in values.T]
+            mean = np.array([m for m, _ in bands])
+            half = np.array([h for _, h in bands])
+            ax.plot(steps, mean, label=f"{model} ({len(runs)} seeds)")
+            ax.fill_between(steps, mean - half, mean + half, alpha=0.2)
+        if threshold is not None:
+            ax.axhline(threshold, color="0.5", ls="--", lw=0.8, label=f"walking ({threshold:g} m)")
+        ax.set(xlabel="environment steps", ylabel="unassisted distance in 10 s [m]", title=title)
+        ax.legend()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)

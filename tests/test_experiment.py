@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from rl.ddpg import DDPGConfig
-from rl.experiment import MODELS, confidence_interval, run_experiment, walking_record
+from rl.experiment import (
+    MODELS,
+    best_so_far,
+    confidence_interval,
+    run_experiment,
+    walking_record,
+)
 from rl.trainer import TrainConfig
 
 BASE = TrainConfig(
@@ -36,6 +42,8 @@ def test_walking_counts_only_evaluations_without_a_fall(tmp_path):
     assert walking_record(progress, 7.65) == (15000.0, 7.7)
     steps, best = walking_record(progress, 8.0)
     assert math.isnan(steps) and best == 7.7
+    steps, so_far = best_so_far(progress)
+    assert steps.tolist() == [5000, 10000, 15000, 20000] and so_far.tolist() == [0, 4, 7.7, 7.7]
 
 
 def test_local_experiment_writes_table_and_figure(tmp_path):
