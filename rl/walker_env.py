@@ -165,7 +165,6 @@ class WalkerEnv(MujocoEnv):
         self._bind_views()
 
     # The hook ------------------------------------------------------------------------------
-
     @property
     def assistance(self) -> Assistance | None:
         return self._assistance
