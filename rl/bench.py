@@ -2,13 +2,14 @@
 
 `overhead = physics_steps_per_s / env_steps_per_s`, where an env step is `env.step` with a
 random action (episodes reset as they end; the reset time is counted) and a physics step is the
-`frame_skip` MuJoCo substeps inside it, timed call by call within the same run, so that both see
-the same states and contacts and the same load on the machine (the timer's own cost, about
-0.1 us a call, counts as overhead). The environments split the substeps at mj_step's
-mj_step1/mj_step2 seam (`rl.walker_env`), so the physics is the time spent in mj_step, mj_step1
-and mj_step2; the same work as `mj_step(nstep=frame_skip)`, bit for bit, but for one extra
-mj_step1 when the compass's pins swap at a heel strike or its contacts change, which counts as
-physics too. The issue's target is overhead <= 1.3.
+`frame_skip` MuJoCo substeps inside it. Each repeat runs the same actions from the same seed
+twice, so that both runs see the same states and contacts (checked): the first, as it is, gives
+the env time; the second, with every MuJoCo step call timed, the physics time, so that the
+timer's own cost (about 0.3 us a call) is in neither. The environments split the substeps at
+mj_step's mj_step1/mj_step2 seam (`rl.walker_env`), so the physics is the time spent in mj_step,
+mj_step1 and mj_step2: the same work as `mj_step(nstep=frame_skip)`, bit for bit, but for one
+extra mj_step1 when the compass's pins swap at a heel strike or its contacts change, which
+counts as physics too. The issue's target is overhead <= 1.3.
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ _PHYSICS = ("mj_step", "mj_step1", "mj_step2")
 
 
 def benchmark(
-    env_id: str, steps: int = 5000, seed: int = 0, repeats: int = 3, **kwargs: Any
+    env_id: str, steps: int = 20_000, seed: int = 0, repeats: int = 5, **kwargs: Any
 ) -> dict[str, float]:
-    """Env steps per second with random actions against physics steps per second, from the
-    run (of `repeats`) with the lowest overhead (timings on a shared machine are noisy)."""
+    """Env steps per second with random actions against physics steps per second, each the
+    best of `repeats` runs (timings on a shared machine are noisy)."""
     import rl  # noqa: F401  (registers the environments)
 
     if steps < 1 or repeats < 1:
@@ -52,16 +53,22 @@ def benchmark(
 
         bare = {name: getattr(mujoco, name) for name in _PHYSICS}
         runs = []
-        try:
-            for name, function in bare.items():
-                setattr(mujoco, name, timed(function))
-            for _ in range(repeats):
-                physics_time = 0.0
-                runs.append((_run(env, actions, seed), physics_time))
-        finally:
-            for name, function in bare.items():
-                setattr(mujoco, name, function)
-        env_time, physics_time = min(runs, key=lambda run: run[0] / run[1])
+        for _ in range(repeats):
+            env_time = _run(env, actions, seed)
+            end_state = env.data.qpos.copy()
+            physics_time = 0.0
+            try:
+                for name, function in bare.items():
+                    setattr(mujoco, name, timed(function))
+                _run(env, actions, seed)
+            finally:
+                for name, function in bare.items():
+                    setattr(mujoco, name, function)
+            if not np.array_equal(env.data.qpos, end_state):
+                raise RuntimeError(f"{env_id} did not repeat its run: the benchmark needs that")
+            runs.append((env_time, physics_time))
+        # the best of each: a ratio picked across separate runs would favour lucky pairs
+        env_time, physics_time = min(run[0] for run in runs), min(run[1] for run in runs)
         frame_skip = env.frame_skip
     finally:
         env.close()

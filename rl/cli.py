@@ -46,9 +46,9 @@ def register(
         help="env steps/s with random actions against the physics alone, and their ratio",
     )
     env.add_argument("--robot", default="infant-planar", choices=BENCH_ROBOTS)
-    env.add_argument("--steps", type=int, default=5000, help="env steps per repeat")
+    env.add_argument("--steps", type=int, default=20_000, help="env steps per run")
     env.add_argument(
-        "--repeats", type=int, default=3, help="runs; the one with the lowest overhead counts"
+        "--repeats", type=int, default=5, help="runs of each kind; the fastest of each counts"
     )
     env.add_argument("--seed", type=int, default=0, help="seed of the random actions")
     env.set_defaults(run=_bench_env)

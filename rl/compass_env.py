@@ -230,6 +230,15 @@ class CompassEnv(WalkerEnv):
             mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, f"foot_{leg}") for leg in "ab"
         )
         self._landing = self._struck = self._armed = False
+        self._lookahead = 2.0 * self.dt
+        """Time (s) over which a swing foot approaching the ground may land: two control
+        steps."""
+
+    _VIEWS = (*WalkerEnv._VIEWS, "_site_xpos")
+
+    def _bind_views(self) -> None:
+        super()._bind_views()
+        self._site_xpos = self.data.site_xpos
 
     # Physics -------------------------------------------------------------------------------
     def _apply_action(self, action: list[float]) -> float:
@@ -275,7 +284,7 @@ class CompassEnv(WalkerEnv):
             nx, _, nz = self._normal
             clearance = nx * s[i] + nz * s[i + 2] - self._foot_radius
             approach = -(nx * s[i + 3] + nz * s[i + 5])  # speed towards the ground
-            self._landing = clearance <= 2.0 * self.dt * max(approach, 0.0) + 1e-3
+            self._landing = clearance <= self._lookahead * max(approach, 0.0) + 1e-3
 
     def _simulate(self) -> None:
         """The control step's physics. With the pin, a step in which the armed swing foot may
@@ -294,7 +303,7 @@ class CompassEnv(WalkerEnv):
         radius = self._foot_radius
         for done in range(1, self.frame_skip + 1):
             self._advance(1)
-            x, _, z = data.site_xpos[site].tolist()
+            x, _, z = self._site_xpos[site].tolist()
             depth = radius - (nx * x + nz * z)
             if depth >= 0.0:
                 data.eq_active[self._pins[1 - swing]] = 0
