@@ -1,10 +1,11 @@
 """Training throughput of guidewalk's DDPG against Stable-Baselines3's, at identical settings.
 
 Both learn on the same environment for the same number of steps with the same hidden layers,
-batch 256, one gradient step per environment step from the first step on, Gaussian noise 0.1
-and one torch thread. At 400-300 the work is mostly matrix products, so the FLOP rate the
-updates reach is also given as a share of the machine's own matrix-product rate, measured in
-the same run at the same sizes.
+batch 256, one gradient step per environment step from the first step on, Gaussian noise 0.1,
+one torch thread and denormal floats flushed to zero (guidewalk's DDPG sets that by default;
+both run under it, since it is process-wide, and SB3 gains from it too). At 400-300 the work is
+mostly matrix products, so the FLOP rate the updates reach is also given as a share of the
+machine's own matrix-product rate, measured in the same run at the same sizes.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ def benchmark_training(env_id: str, hidden: tuple[int, ...], steps: int = 3000) 
     if steps < 10:
         raise ValueError(f"steps must be at least 10, got {steps}")
     torch.set_num_threads(1)
+    torch.set_flush_denormal(True)
     ours = _ours(env_id, hidden, steps)
     sb3 = _sb3(env_id, hidden, steps)
     env = gym.make(env_id)
@@ -42,6 +44,7 @@ def benchmark_training(env_id: str, hidden: tuple[int, ...], steps: int = 3000) 
         "env_id": env_id,
         "net": list(hidden),
         "steps": steps,
+        "flush_denormal": True,
         "steps_per_s": ours,
         "sb3_steps_per_s": sb3,
         "ratio": ours / sb3,

@@ -48,6 +48,9 @@ from numpy.typing import ArrayLike, NDArray
 from torch import Tensor, nn
 from tqdm import tqdm
 
+_add_relu_ = torch.ops.aten._add_relu_
+"""In place x <- relu(x + bias): the fused op of torch's own CPU fusions."""
+
 __all__ = [
     "DDPG",
     "MLP",
@@ -119,6 +122,12 @@ class DDPGConfig:
     torch_threads: int | None = 1
     """torch.set_num_threads at construction (a process-wide setting): 1 measured fastest on
     this project's 2-core machine; None leaves torch's setting alone."""
+    flush_denormal: bool | None = True
+    """torch.set_flush_denormal at construction (process-wide): True treats floats below
+    1.2e-38 as 0. Tiny gradients early in training otherwise make the CPU's arithmetic on them
+    many times slower: at 400-300 on InfantPlanar-v0, Adam's step took 0.6 ms instead of
+    0.1 ms, and training ran 124.6 instead of 152.4 steps/s (SB3's DDPG: 89.9 and 97.7). None
+    leaves torch's setting alone."""
 
     def __post_init__(self) -> None:
         if not self.hidden or min(self.hidden) < 1:
@@ -348,7 +357,9 @@ class FixedBatchPass:
             self._extra.copy_(extra)
         w_t, b = self._weights_t, self.biases
         for i in range(len(w_t) - 1):
-            torch.addmm(b[i], self.inputs[i], w_t[i], out=self._main[i + 1]).relu_()
+            # one pass for bias and ReLU after the product: addmm would first copy the bias
+            # into the output (a pass of its own), then relu_ make another
+            _add_relu_(torch.mm(self.inputs[i], w_t[i], out=self._main[i + 1]), b[i])
         torch.addmm(b[-1], self.inputs[-1], w_t[-1], out=self.output)
         return self.output.tanh_() if self.tanh else self.output
 
@@ -476,6 +487,8 @@ class DDPG:
             raise ValueError(f"the action space must be a 1-D Box(-1, 1), got {act_space}")
         if c.torch_threads is not None:
             torch.set_num_threads(c.torch_threads)
+        if c.flush_denormal is not None:
+            torch.set_flush_denormal(c.flush_denormal)
         self.observation_space, self.action_space = obs_space, act_space
         self.obs_dim, self.act_dim = obs_space.shape[0], act_space.shape[0]
         self.seed = seed

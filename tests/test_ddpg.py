@@ -70,6 +70,18 @@ def test_actions_are_float32_in_bounds():
     np.testing.assert_allclose(batch[0], single, rtol=1e-6, atol=1e-6)
 
 
+def test_denormal_floats_are_flushed_unless_asked_not_to():
+    def tiny_product() -> float:
+        return (torch.tensor([1e-20]) * torch.tensor([1e-20])).item()  # 1e-40 is denormal
+
+    DDPG(SPACES, DDPGConfig(**SMALL, flush_denormal=False))
+    assert tiny_product() == pytest.approx(1e-40, rel=1e-2)
+    DDPG(SPACES, DDPGConfig(**SMALL))
+    assert tiny_product() == 0.0
+    DDPG(SPACES, DDPGConfig(**SMALL, flush_denormal=None))  # leaves the setting alone
+    assert tiny_product() == 0.0
+
+
 def test_spaces_are_checked():
     with pytest.raises(ValueError, match="Box"):
         DDPG((SPACES[0], Box(-2.0, 2.0, (ACT_DIM,), np.float32)), DDPGConfig(**SMALL))
