@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import time
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -27,14 +28,25 @@ BATCH = 256
 SIGMA = 0.1
 
 
+ROUNDS = 4
+"""The timed steps are taken in this many alternating rounds of each implementation, so that a
+drift of the machine's speed (clock, other load) over the minutes of the run falls on both."""
+
+
 def benchmark_training(env_id: str, hidden: tuple[int, ...], steps: int = 3000) -> dict[str, Any]:
     """Steps per second of both implementations, their ratio, and the FLOP share."""
-    if steps < 10:
-        raise ValueError(f"steps must be at least 10, got {steps}")
+    if steps < 10 * ROUNDS:
+        raise ValueError(f"steps must be at least {10 * ROUNDS}, got {steps}")
     torch.set_num_threads(1)
     torch.set_flush_denormal(True)
-    ours = _ours(env_id, hidden, steps)
-    sb3 = _sb3(env_id, hidden, steps)
+    learners = (_ours(env_id, hidden), _sb3(env_id, hidden))
+    seconds = [0.0, 0.0]
+    for _ in range(ROUNDS):
+        for i, learn in enumerate(learners):
+            start = time.perf_counter()
+            learn(steps // ROUNDS)
+            seconds[i] += time.perf_counter() - start
+    ours, sb3 = ((steps // ROUNDS) * ROUNDS / t for t in seconds)
     env = gym.make(env_id)
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
     env.close()
@@ -54,7 +66,8 @@ def benchmark_training(env_id: str, hidden: tuple[int, ...], steps: int = 3000) 
     }
 
 
-def _ours(env_id: str, hidden: tuple[int, ...], steps: int) -> float:
+def _ours(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
+    """guidewalk's DDPG, past its first batch; returns its learn(steps)."""
     config = DDPGConfig(
         hidden=hidden,
         batch_size=BATCH,
@@ -64,12 +77,12 @@ def _ours(env_id: str, hidden: tuple[int, ...], steps: int) -> float:
     )
     agent = DDPG(gym.make(env_id), config, seed=0)
     agent.learn(BATCH)  # fill one batch, as SB3's learning_starts below
-    start = time.perf_counter()
-    agent.learn(steps)
-    return steps / (time.perf_counter() - start)
+    return agent.learn
 
 
-def _sb3(env_id: str, hidden: tuple[int, ...], steps: int) -> float:
+def _sb3(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
+    """Stable-Baselines3's DDPG at the same settings, past its first batch; returns a
+    learn(steps) that continues its run."""
     try:
         from stable_baselines3 import DDPG as SB3DDPG
         from stable_baselines3.common.noise import NormalActionNoise
@@ -91,9 +104,7 @@ def _sb3(env_id: str, hidden: tuple[int, ...], steps: int) -> float:
         verbose=0,
     )
     model.learn(BATCH)
-    start = time.perf_counter()
-    model.learn(steps, reset_num_timesteps=False)
-    return steps / (time.perf_counter() - start)
+    return lambda steps: model.learn(steps, reset_num_timesteps=False)
 
 
 def _layers(inputs: int, hidden: tuple[int, ...], outputs: int) -> list[tuple[int, int]]:
