@@ -123,11 +123,12 @@ class DDPGConfig:
     """torch.set_num_threads at construction (a process-wide setting): 1 measured fastest on
     this project's 2-core machine; None leaves torch's setting alone."""
     flush_denormal: bool | None = True
-    """torch.set_flush_denormal at construction (process-wide): True treats floats below
-    1.2e-38 as 0. Tiny gradients early in training otherwise make the CPU's arithmetic on them
-    many times slower: at 400-300 on InfantPlanar-v0, Adam's step took 0.6 ms instead of
-    0.1 ms, and training ran 124.6 instead of 152.4 steps/s (SB3's DDPG: 89.9 and 97.7). None
-    leaves torch's setting alone."""
+    """torch.set_flush_denormal at construction: True treats floats below 1.2e-38 as 0 in all
+    of the thread's arithmetic (MuJoCo's too; p+or's 100k-step compass run, seed 0, gave the
+    same learning curve either way). Tiny gradients early in training otherwise make the CPU's
+    arithmetic many times slower: at 400-300 on InfantPlanar-v0, Adam's step took 0.6 ms
+    instead of 0.1 ms, and training ran 124.6 instead of 152.4 steps/s (SB3's DDPG: 89.9 and
+    97.7). None leaves torch's setting alone."""
 
     def __post_init__(self) -> None:
         if not self.hidden or min(self.hidden) < 1:
