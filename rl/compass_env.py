@@ -13,7 +13,6 @@ from numpy.typing import NDArray
 from controllers.assistance import Assistance
 from controllers.virtual_gravity import HARNACK_START, HARNACK_TORQUE_RANGE
 from rl.gait_phase import add_gait_sensors
-from rl.reward_terms import HARNACK_WEIGHTS
 from rl.walker_env import WalkerEnv
 from robots.compass import CompassParams, compass_description, compass_params
 
@@ -204,7 +203,7 @@ class CompassEnv(WalkerEnv):
             physics_timestep=physics_timestep,
             control_step=control_step,
             episode_duration=episode_duration,
-            rewards=HARNACK_WEIGHTS if rewards is None else rewards,
+            rewards=rewards,
             automaton=automaton,
             assistance=assistance,
             render_mode=render_mode,

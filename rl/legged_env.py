@@ -14,7 +14,6 @@ from numpy.typing import NDArray
 
 from controllers.assistance import Assistance
 from rl.gait_phase import add_gait_sensors
-from rl.reward_terms import HARNACK_WEIGHTS
 from rl.walker_env import WalkerEnv
 from robots.description import RobotDescription
 from robots.mjcf import mujoco_state
@@ -172,7 +171,7 @@ class LeggedEnv(WalkerEnv):
             physics_timestep=physics_timestep,
             control_step=control_step,
             episode_duration=episode_duration,
-            rewards=HARNACK_WEIGHTS if rewards is None else rewards,
+            rewards=rewards,
             automaton=automaton,
             assistance=assistance,
             render_mode=render_mode,
