@@ -31,6 +31,7 @@ __all__ = [
     "confidence_interval",
     "plot_learning_curves",
     "read_curve",
+    "read_progress",
     "run_experiment",
     "summarise_experiment",
     "walking_record",
@@ -151,34 +152,39 @@ def confidence_interval(values: Sequence[float], level: float = 0.95) -> tuple[f
     return float(data.mean()), float(half)
 
 
-def read_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(steps, unassisted distance) of a run's progress.csv."""
+def read_progress(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(steps, unassisted distance, whether that evaluation fell) of a run's progress.csv."""
     with path.open(newline="") as handle:
         rows = list(csv.DictReader(handle))
     return (
         np.array([int(r["step"]) for r in rows]),
         np.array([float(r["eval_distance"]) for r in rows]),
+        np.array([float(r["eval_fell"]) != 0.0 for r in rows], dtype=bool),
     )
+
+
+def read_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(steps, unassisted distance) of a run's progress.csv."""
+    steps, distance, _ = read_progress(path)
+    return steps, distance
 
 
 def best_so_far(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """(steps, farthest unassisted evaluation without a fall up to each step; 0 before any)
     of a run's progress.csv."""
-    with path.open(newline="") as handle:
-        rows = list(csv.DictReader(handle))
-    walked = [float(r["eval_distance"]) if float(r["eval_fell"]) == 0.0 else 0.0 for r in rows]
-    return np.array([int(r["step"]) for r in rows]), np.maximum.accumulate([0.0, *walked])[1:]
+    steps, distance, fell = read_progress(path)
+    walked = np.where(fell, 0.0, distance)
+    return steps, np.maximum.accumulate(np.maximum(walked, 0.0))
 
 
 def walking_record(path: Path, threshold: float) -> tuple[float, float]:
     """From a run's progress.csv: the first step whose unassisted evaluation walked at least
     `threshold` m without a fall (NaN if none did), and the farthest evaluation without a fall
     (the run's best_policy.pt; 0 if every one fell)."""
-    with path.open(newline="") as handle:
-        rows = [r for r in csv.DictReader(handle) if float(r["eval_fell"]) == 0.0]
-    reached = [int(r["step"]) for r in rows if float(r["eval_distance"]) >= threshold]
-    best = max((float(r["eval_distance"]) for r in rows), default=0.0)
-    return (float(reached[0]) if reached else float("nan")), best
+    steps, distance, fell = read_progress(path)
+    reached = steps[~fell & (distance >= threshold)]
+    best = float(distance[~fell].max()) if (~fell).any() else 0.0
+    return (float(reached[0]) if reached.size else float("nan")), best
 
 
 def summarise_experiment(
