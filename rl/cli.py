@@ -62,11 +62,17 @@ def register(
     train.add_argument("--robot", default="compass", help="robot name (see `guidewalk robots`)")
     train.add_argument("--reward", default="or", help="reward preset: or, for, or+for")
     train.add_argument("--automaton", default="harnack", help="automaton of the orthant reward")
-    train.add_argument("--parent", default="tuned", choices=("tuned", "none"))
+    train.add_argument(
+        "--parent",
+        default="tuned",
+        choices=("tuned", "none"),
+        help="tuned: the parent system's PD help; none: no help",
+    )
     train.add_argument(
         "--schedule",
         default="curriculum",
         choices=("curriculum", "linear", "exponential", "constant"),
+        help="how the parent's help is withdrawn (default: the learner-centred curriculum)",
     )
     train.add_argument("--steps", type=int, default=100_000, help="environment steps")
     train.add_argument("--seed", type=int, default=0)
