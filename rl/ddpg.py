@@ -195,6 +195,10 @@ class ReplayBuffer:
         self.pos = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
+    def clear(self) -> None:
+        """Forget every transition (the arrays stay allocated)."""
+        self.pos = self.size = 0
+
     def sample(self, rng: np.random.Generator) -> tuple[Tensor, ...]:
         """(obs, actions, rewards, next_obs, nonterminal), batch_size rows drawn with `rng`."""
         if self.size == 0:

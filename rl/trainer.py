@@ -117,6 +117,16 @@ reference return is measured then, or later while it is not yet positive. With 1
 seed 1 walked at best 4.4 m rather than 9.9 m; seeds 0, 2 and 3 ran the same (as far as
 checked), since their help first steps down at 10k steps or later anyway."""
 
+REFILL = {"infant-planar": 5_000}
+"""Per robot, the transitions the replay buffer must hold again before the updates resume,
+after it is emptied when the help first reaches x = 0 (`TrainConfig.refill`). The helped
+transitions' next states carry the parent's forces: an off-policy critic replaying them goes
+on predicting help that is gone. Measured on the infant (p+or, help withdrawn linearly over
+the first 50k of 500k steps, seed 0): with the 1M-transition buffer kept, unassisted training
+episodes lasted 50-130 steps for the next 130k steps; emptied, they lasted 300-800 steps
+within 40k, and evaluations went up to 6.7 m without a fall (README, "The infant's legs").
+The compass is left as measured for its experiment."""
+
 BALANCE = {"compass": (0.97, True)}
 """Per robot, (target height (m), support only) of the parent's balance where the standing
 height and a two-sided hold are not what a parent does. A walking compass's hip never reaches
@@ -153,8 +163,15 @@ class TrainConfig:
     """How the help is withdrawn: "curriculum", "linear", "exponential" or "constant"."""
     schedule_params: Mapping[str, Any] = field(default_factory=dict)
     """Extra arguments of the schedule (e.g. decay_steps, half_life); decays default to
-    withdrawing the help over the first 80 % of the run, the curriculum to Yu's
-    `CurriculumParams` updated with CURRICULUM of the robot."""
+    withdrawing the help by `withdraw_steps`, the curriculum to Yu's `CurriculumParams`
+    updated with CURRICULUM of the robot."""
+    withdraw_steps: int | None = None
+    """Steps by which the linear schedule reaches x = 0 and the exponential one 1 % of x0;
+    None is 80 % of `steps`. The curriculum withdraws as fast as the learner allows."""
+    refill: int | None = None
+    """When the help first reaches x = 0, empty the replay buffer and pause the updates until
+    it holds `refill` unassisted transitions (see REFILL); 0 keeps the buffer, None takes
+    REFILL of the robot, else 0."""
     x0: tuple[float, float] = (1.0, 1.0)
     """Initial assistance (balance, propulsion), as multiples of the tuned gains."""
     steps: int = 100_000
@@ -192,6 +209,10 @@ class TrainConfig:
         for name in ("steps", "eval_every", "eval_episodes", "trial_episodes", "checkpoint_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.withdraw_steps is not None and self.withdraw_steps < 1:
+            raise ValueError(f"withdraw_steps must be at least 1, got {self.withdraw_steps}")
+        if self.refill is not None and self.refill < 0:
+            raise ValueError(f"refill must be at least 0, got {self.refill}")
         if self.warmup_steps is not None and not 0 <= self.warmup_steps < self.steps:
             raise ValueError(f"warmup_steps must lie in [0, steps), got {self.warmup_steps}")
         get_robot(self.robot)
@@ -204,9 +225,10 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> TrainConfig:
-        known = {f.name for f in fields(cls)}
-        values = {k: v for k, v in data.items() if k in known}
-        ddpg = dict(values.get("ddpg", {}))
+        """The configuration of a config.json; fields this version does not know (another
+        version's, or a fork's) are left out, here and in `ddpg`."""
+        values = _known(cls, data)
+        ddpg = _known(DDPGConfig, values.get("ddpg", {}))
         ddpg["hidden"] = tuple(ddpg.get("hidden", (64, 64)))
         values["ddpg"] = DDPGConfig(**ddpg)
         values["x0"] = tuple(values.get("x0", (1.0, 1.0)))
@@ -232,6 +254,9 @@ class Trainer:
         self.episodes = 0
         self.wall_time = 0.0
         self.best_distance = -np.inf
+        self.refill = REFILL.get(c.robot, 0) if c.refill is None else c.refill
+        self.buffer_emptied = False
+        """Whether the replay buffer was emptied when the help reached 0 (see REFILL)."""
         self.obs, _ = self.env.reset(seed=c.seed)
         self.episode_return = 0.0
         self.iteration_returns: list[float] = []
@@ -246,7 +271,7 @@ class Trainer:
             return make_schedule("constant", np.zeros(2))
         x0 = np.array(c.x0, dtype=float)
         params = dict(c.schedule_params)
-        withdraw = 0.8 * c.steps  # the help is gone for the last 20 % of the run
+        withdraw = 0.8 * c.steps if c.withdraw_steps is None else c.withdraw_steps
         if c.schedule == "linear":
             params.setdefault("decay_steps", max(1, int(withdraw)))
         elif c.schedule == "exponential":
@@ -289,7 +314,11 @@ class Trainer:
     def _env_step(self) -> None:
         action = self.agent.act(self.obs, explore=True)
         next_obs, reward, terminated, truncated, _ = self.env.step(action)
-        self.agent.observe(self.obs, action, float(reward), next_obs, terminated, truncated)
+        transition = (self.obs, action, float(reward), next_obs, terminated, truncated)
+        if self.buffer_emptied and self.agent.buffer.size + 1 < self.refill:
+            self.agent.store(*transition)  # refilling: updates resume at `refill` transitions
+        else:
+            self.agent.observe(*transition)
         self.episode_return += float(reward)
         self.step += 1
         if terminated or truncated:
@@ -318,6 +347,9 @@ class Trainer:
                 self.schedule.update(self.step, evaluate=self._trial, average_return=train_return)
             )
         x = self.schedule.x
+        if self.refill and self.parent is not None and not x.any() and not self.buffer_emptied:
+            self.agent.buffer.clear()
+            self.buffer_emptied = True
         row = {
             "step": self.step,
             "eval_return": evaluation["return"],
@@ -405,6 +437,7 @@ class Trainer:
                 "episode_return": self.episode_return,
                 "iteration_returns": self.iteration_returns,
                 "best_distance": self.best_distance,
+                "buffer_emptied": self.buffer_emptied,
             },
         }
         path = self.out / CHECKPOINT
@@ -444,6 +477,7 @@ class Trainer:
         )
         trainer.iteration_returns = list(counters["iteration_returns"])
         trainer.best_distance = counters["best_distance"]
+        trainer.buffer_emptied = counters.get("buffer_emptied", False)
         _truncate_progress(out / "progress.csv", trainer.step)
         return trainer
 
@@ -489,6 +523,11 @@ def env_description(env: gym.Env) -> RobotDescription | None:
     if isinstance(params, CompassParams):
         return compass_description(params)
     return None
+
+
+def _known(cls: type, data: Mapping[str, Any]) -> dict[str, Any]:
+    names = {f.name for f in fields(cls)}
+    return {k: v for k, v in data.items() if k in names}
 
 
 def _atomic_write(path: Path, payload: bytes) -> None:

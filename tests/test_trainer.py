@@ -112,6 +112,27 @@ def test_evaluate_reports_gait_metrics(finished, capsys):
     assert json.loads(capsys.readouterr().out)["episodes"] == 1
 
 
+def test_config_of_another_version_loads_without_its_unknown_fields(finished):
+    data = json.loads((finished / "config.json").read_text())
+    data["future_option"] = 1
+    data["ddpg"]["action_l2"] = 1.0
+    config = TrainConfig.from_dict(data)
+    assert config == TrainConfig.from_dict(json.loads((finished / "config.json").read_text()))
+    assert config.ddpg.hidden == (32, 32)
+
+
+def test_buffer_is_emptied_once_the_help_is_gone(tmp_path):
+    # linear withdrawal over 300 steps: x = 0 from the first iteration's end on
+    trainer = Trainer(tiny(900, schedule="linear", withdraw_steps=300, refill=100), tmp_path)
+    trainer.run(progress=False)
+    assert trainer.buffer_emptied and trainer.agent.buffer.size == 600
+    # updates: steps 200-300 (learning_starts 200), then from the 100th unassisted
+    # transition on (steps 400-900)
+    assert trainer.agent.n_updates == 101 + 501
+    resumed = Trainer.resume(tmp_path)
+    assert resumed.buffer_emptied and resumed.refill == 100
+
+
 def test_bad_configuration():
     with pytest.raises(ValueError, match="unknown reward"):
         tiny(100, reward="speed")
@@ -119,6 +140,10 @@ def test_bad_configuration():
         tiny(100, parent="grandparent")
     with pytest.raises(ValueError, match="unknown robot"):
         TrainConfig(robot="atlas")
+    with pytest.raises(ValueError, match="withdraw_steps"):
+        tiny(100, withdraw_steps=0)
+    with pytest.raises(ValueError, match="refill"):
+        tiny(100, refill=-1)
 
 
 def test_compass_parent_is_the_environments_walkers(tmp_path):
