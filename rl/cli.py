@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rl.ddpg import DDPGConfig
 
 __all__ = ["register"]
 
@@ -54,6 +57,7 @@ def register(
     env.set_defaults(run=_bench_env)
     train = subparsers.add_parser(
         "train",
+        parents=[common],
         help="train DDPG with the parent system and an assistance schedule",
         description="Train DDPG on a robot's walking environment. The learning curve (unassisted "
         "evaluations) goes to DIR/progress.csv and DIR/tensorboard, checkpoints to "
@@ -74,11 +78,17 @@ def register(
         choices=("curriculum", "linear", "exponential", "constant"),
         help="how the parent's help is withdrawn (default: the learner-centred curriculum)",
     )
+    train.add_argument(
+        "--refill",
+        type=int,
+        help="once the help is gone, empty the replay buffer and update again after this many "
+        "transitions; 0 keeps the buffer (default: the robot's, rl.trainer.REFILL)",
+    )
     train.add_argument("--steps", type=int, default=100_000, help="environment steps")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--eval-every", type=int, default=5_000)
     train.add_argument("--checkpoint-every", type=int, default=20_000)
-    train.add_argument("--net", default="64,64", help="hidden layer widths, e.g. 400,300")
+    _add_learner_options(train)
     train.add_argument("--out", type=Path, required=True, help="run folder")
     train.add_argument(
         "--resume",
@@ -120,7 +130,7 @@ def register(
     experiment.add_argument(
         "--eval-every", type=int, default=5_000, help="steps between unassisted evaluations"
     )
-    experiment.add_argument("--net", default="64,64", help="hidden layer widths")
+    _add_learner_options(experiment)
     experiment.add_argument(
         "--threshold",
         type=float,
@@ -252,7 +262,6 @@ def _bench_env(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _train(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.ddpg import DDPGConfig
     from rl.trainer import TrainConfig, train
 
     config = TrainConfig(
@@ -261,14 +270,40 @@ def _train(args: argparse.Namespace) -> dict[str, Any]:
         automaton=args.automaton,
         parent=args.parent,
         schedule=args.schedule,
+        withdraw_steps=args.withdraw_steps,
+        refill=args.refill,
         steps=args.steps,
         seed=args.seed,
         eval_every=args.eval_every,
         checkpoint_every=args.checkpoint_every,
-        ddpg=DDPGConfig(hidden=_widths(args.net)),
+        ddpg=_ddpg(args),
     )
     last = train(config, args.out, resume=args.resume, progress=not args.no_progress)
     return {"out": str(args.out), **last}
+
+
+def _add_learner_options(parser: argparse.ArgumentParser) -> None:
+    """The options of `train` and `experiment` that shape how each run learns."""
+    parser.add_argument(
+        "--withdraw-steps",
+        type=int,
+        help="linear schedule: steps until the help is gone; exponential: until 1 %% is left "
+        "(default: 80 %% of --steps)",
+    )
+    parser.add_argument("--net", default="64,64", help="hidden layer widths, e.g. 400,300")
+    parser.add_argument(
+        "--td3",
+        action="store_true",
+        help="TD3's refinements: twin critics, target policy smoothing, delayed actor",
+    )
+
+
+def _ddpg(args: argparse.Namespace) -> DDPGConfig:
+    """The learner of `train` and `experiment`: DDPG, or with --td3 TD3's refinements."""
+    from rl.ddpg import DDPGConfig
+
+    hidden = _widths(args.net)
+    return DDPGConfig.td3(hidden=hidden) if args.td3 else DDPGConfig(hidden=hidden)
 
 
 def _widths(text: str) -> tuple[int, ...]:
@@ -289,7 +324,6 @@ def _evaluate(args: argparse.Namespace) -> dict[str, Any]:
 def _experiment(args: argparse.Namespace) -> dict[str, Any]:
     import sys
 
-    from rl.ddpg import DDPGConfig
     from rl.experiment import run_experiment
     from rl.trainer import TrainConfig
 
@@ -297,8 +331,9 @@ def _experiment(args: argparse.Namespace) -> dict[str, Any]:
         robot=args.robot,
         steps=args.steps,
         schedule=args.schedule,
+        withdraw_steps=args.withdraw_steps,
         eval_every=args.eval_every,
-        ddpg=DDPGConfig(hidden=_widths(args.net)),
+        ddpg=_ddpg(args),
     )
     return run_experiment(
         base,

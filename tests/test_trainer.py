@@ -133,6 +133,17 @@ def test_buffer_is_emptied_once_the_help_is_gone(tmp_path):
     assert resumed.buffer_emptied and resumed.refill == 100
 
 
+def test_train_command_passes_its_options(tmp_path, capsys):
+    argv = ["train", "--steps", "300", "--eval-every", "300", "--net", "16,16", "--td3"]
+    argv += ["--schedule", "linear", "--withdraw-steps", "200", "--refill", "50"]
+    assert guidewalk.main([*argv, "--out", str(tmp_path), "--no-progress", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["step"] == 300
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert (config["withdraw_steps"], config["refill"]) == (200, 50)
+    assert config["ddpg"]["twin_critics"] and config["ddpg"]["policy_delay"] == 2
+    assert config["ddpg"]["hidden"] == [16, 16]
+
+
 def test_bad_configuration():
     with pytest.raises(ValueError, match="unknown reward"):
         tiny(100, reward="speed")
