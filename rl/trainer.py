@@ -103,9 +103,9 @@ CURRICULUM: dict[str, dict[str, Any]] = {
     # the search stall at |x| ~ 0.2 |x0|, where the policy still needs the catch.
     "compass": _WITHDRAW_WITHIN_BUDGET,
     # The infant's 500k steps give 80 iterations after its warm-up, still too few for Yu's
-    # steps: the compass's parameters, not tuned for the infant. No withdrawal tried so far
-    # (this curriculum, linear over 50k or 150k steps, propulsion or height only) gave an
-    # unassisted infant that walks: see the README's "The infant's legs".
+    # steps: the compass's parameters, not tuned for the infant. It stalls at 0.4-0.5 |x0|
+    # there; a linear withdrawal over 50k steps with the buffer emptied (REFILL) went farther,
+    # though without a gait: see the README's "The infant's legs".
     "infant-planar": _WITHDRAW_WITHIN_BUDGET,
 }
 """Per robot, `CurriculumParams` fields that replace Yu's defaults (schedule_params override)."""
