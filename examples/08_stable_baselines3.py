@@ -3,8 +3,8 @@
 The environments are ordinary gymnasium environments once `rl` is imported (which registers
 them), so any library that takes a gymnasium environment can train on them. Trains SB3's TD3 for
 a few thousand steps with the orthant reward, evaluates it deterministically with guidewalk's
-gait metrics and saves the model (OUT/td3_compass.zip). --quick trains 300 steps on 2-s
-episodes.
+gait metrics and saves the model (OUT/td3_compass.zip) and SB3's log (OUT/sb3_log). --quick
+trains 300 steps on 2-s episodes.
 """
 
 import argparse
@@ -12,6 +12,7 @@ from pathlib import Path
 
 import gymnasium as gym
 from stable_baselines3 import TD3
+from stable_baselines3.common.logger import configure
 
 import rl  # noqa: F401  (registers the guidewalk environments)
 from rl.evaluation import evaluate_policy, summarise
@@ -26,6 +27,7 @@ args = parser.parse_args()
 steps, seconds = (300, 2.0) if args.quick else (args.steps, 10.0)
 env = gym.make("guidewalk/Compass-v0", rewards=reward_weights("or"), episode_duration=seconds)
 model = TD3("MlpPolicy", env, learning_starts=100, policy_kwargs={"net_arch": [64, 64]}, seed=0)
+model.set_logger(configure(str(args.out / "sb3_log"), ["stdout", "csv"]))  # not /tmp/SB3-<date>
 model.learn(total_timesteps=steps)
 rollouts = evaluate_policy(env, lambda obs: model.predict(obs, deterministic=True)[0], episodes=1)
 result = summarise(rollouts, mass=env.unwrapped.params.total_mass)

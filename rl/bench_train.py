@@ -85,6 +85,7 @@ def _sb3(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
     learn(steps) that continues its run."""
     try:
         from stable_baselines3 import DDPG as SB3DDPG
+        from stable_baselines3.common.logger import Logger
         from stable_baselines3.common.noise import NormalActionNoise
     except ImportError:
         raise ValueError("the training benchmark needs stable-baselines3 (the dev extra)") from None
@@ -103,6 +104,7 @@ def _sb3(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
         device="cpu",
         verbose=0,
     )
+    model.set_logger(Logger(folder=None, output_formats=[]))  # else each learn makes /tmp/SB3-*
     model.learn(BATCH)
     return lambda steps: model.learn(steps, reset_num_timesteps=False)
 

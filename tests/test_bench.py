@@ -1,10 +1,13 @@
-"""The environment benchmark's mechanics (its figures are measured by `guidewalk bench env`,
-not asserted here)."""
+"""The benchmarks' mechanics (their figures are measured by `guidewalk bench env` and
+`guidewalk bench train`, not asserted here)."""
+
+import tempfile
 
 import mujoco
 import pytest
 
 from rl.bench import benchmark
+from rl.bench_train import benchmark_training
 
 
 def test_env_benchmark_reports_both_rates_and_restores_mujoco():
@@ -21,3 +24,12 @@ def test_env_benchmark_reports_both_rates_and_restores_mujoco():
 def test_env_benchmark_rejects_empty_runs():
     with pytest.raises(ValueError, match="at least 1"):
         benchmark("guidewalk/Compass-v0", steps=0)
+
+
+def test_training_benchmark_reports_both_rates_and_leaves_no_sb3_logs(tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3 puts a default log
+    figures = benchmark_training("guidewalk/Compass-v0", (8, 8), steps=40)
+    assert figures["steps_per_s"] > 0 and figures["sb3_steps_per_s"] > 0
+    assert figures["ratio"] == pytest.approx(figures["steps_per_s"] / figures["sb3_steps_per_s"])
+    assert 0 < figures["flop_share"] < 1
+    assert not list(tmp_path.glob("SB3-*"))

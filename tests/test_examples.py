@@ -23,7 +23,7 @@ WRITES = {
     "05_four_models.py": ["experiment/table.md", "experiment/learning_curves.png"],
     "06_view_gait.py": ["gait.html", "gait_orthants.png", "gait_phase_portrait.png"],
     "07_example_robot_data.py": ["bolt_standing.html", "talos_legs_standing.html"],
-    "08_stable_baselines3.py": ["td3_compass.zip"],
+    "08_stable_baselines3.py": ["td3_compass.zip", "sb3_log/progress.csv"],
 }
 
 
