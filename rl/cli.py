@@ -79,6 +79,21 @@ def register(
         help="how the parent's help is withdrawn (default: the learner-centred curriculum)",
     )
     train.add_argument(
+        "--x0",
+        type=_pair,
+        default=(1.0, 1.0),
+        metavar="BALANCE,PROPULSION",
+        help="initial help, as multiples of the tuned gains (default: 1,1)",
+    )
+    train.add_argument(
+        "--schedule-param",
+        action="append",
+        type=_param,
+        default=[],
+        metavar="NAME=VALUE",
+        help="a schedule argument, e.g. half_life=20000 or retain=0.7 (repeatable)",
+    )
+    train.add_argument(
         "--refill",
         type=int,
         help="once the help is gone, empty the replay buffer and update again after this many "
@@ -181,7 +196,9 @@ def register(
     view.add_argument("--dt", type=float, default=0.01, help="trajectory sample spacing (s)")
     view.add_argument(
         "--assistance",
-        help="balance,propulsion: replay with the run's parent system at this strength (arrow)",
+        type=_pair,
+        metavar="BALANCE,PROPULSION",
+        help="replay with the run's parent system at this strength (drawn as an arrow)",
     )
     view.add_argument("--seed", type=int, default=0)
     view.add_argument("--html", type=Path, help="write a standalone HTML animation")
@@ -270,8 +287,10 @@ def _train(args: argparse.Namespace) -> dict[str, Any]:
         automaton=args.automaton,
         parent=args.parent,
         schedule=args.schedule,
+        schedule_params=dict(args.schedule_param),
         withdraw_steps=args.withdraw_steps,
         refill=args.refill,
+        x0=args.x0,
         steps=args.steps,
         seed=args.seed,
         eval_every=args.eval_every,
@@ -313,6 +332,19 @@ def _widths(text: str) -> tuple[int, ...]:
         raise ValueError(
             f"--net takes comma-separated layer widths such as 400,300, got {text!r}"
         ) from None
+
+
+def _param(text: str) -> tuple[str, Any]:
+    """NAME=VALUE, the value a Python literal (a number, True) or else the text itself."""
+    import ast
+
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    try:
+        return name, ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        return name, value
 
 
 def _evaluate(args: argparse.Namespace) -> dict[str, Any]:
@@ -409,8 +441,7 @@ def _replay(args: argparse.Namespace):
     if args.robot is None:
         from rl.replay import run_replay
 
-        assistance = _pair(args.assistance) if args.assistance else None
-        return run_replay(args.run_dir, args.seed, assistance), str(args.run_dir)
+        return run_replay(args.run_dir, args.seed, args.assistance), str(args.run_dir)
     from rl.replay import load_trajectory, pose_replay
     from robots.registry import get_robot
 
@@ -425,11 +456,12 @@ def _replay(args: argparse.Namespace):
 
 
 def _pair(text: str) -> tuple[float, float]:
+    """BALANCE,PROPULSION: the strength x of the parent's help."""
     try:
         balance, propulsion = (float(part) for part in text.split(","))
     except ValueError:
-        raise ValueError(
-            f"--assistance takes balance,propulsion such as 1,1, got {text!r}"
+        raise argparse.ArgumentTypeError(
+            f"expected balance,propulsion such as 1,0.5, got {text!r}"
         ) from None
     return balance, propulsion
 

@@ -136,12 +136,24 @@ def test_buffer_is_emptied_once_the_help_is_gone(tmp_path):
 def test_train_command_passes_its_options(tmp_path, capsys):
     argv = ["train", "--steps", "300", "--eval-every", "300", "--net", "16,16", "--td3"]
     argv += ["--schedule", "linear", "--withdraw-steps", "200", "--refill", "50"]
+    argv += ["--x0", "1,0.5", "--schedule-param", "decay_steps=400"]
     assert guidewalk.main([*argv, "--out", str(tmp_path), "--no-progress", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["step"] == 300
+    last = json.loads(capsys.readouterr().out)
+    assert last["step"] == 300
+    assert last["x"] == "0.25 0.125"  # x0 (1 - 300 / 400): not gone at 200
     config = json.loads((tmp_path / "config.json").read_text())
     assert (config["withdraw_steps"], config["refill"]) == (200, 50)
+    assert config["x0"] == [1.0, 0.5] and config["schedule_params"] == {"decay_steps": 400}
     assert config["ddpg"]["twin_critics"] and config["ddpg"]["policy_delay"] == 2
     assert config["ddpg"]["hidden"] == [16, 16]
+
+
+@pytest.mark.parametrize("option", [["--x0", "1"], ["--schedule-param", "decay_steps"]])
+def test_train_command_rejects_malformed_options(option, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        guidewalk.main(["train", *option, "--out", str(tmp_path)])
+    assert exit_.value.code == 2
+    assert "expected" in capsys.readouterr().err
 
 
 def test_bad_configuration():
