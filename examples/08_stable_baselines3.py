@@ -28,7 +28,7 @@ steps, seconds = (300, 2.0) if args.quick else (args.steps, 10.0)
 env = gym.make("guidewalk/Compass-v0", rewards=reward_weights("or"), episode_duration=seconds)
 model = TD3("MlpPolicy", env, learning_starts=100, policy_kwargs={"net_arch": [64, 64]}, seed=0)
 model.set_logger(configure(str(args.out / "sb3_log"), ["stdout", "csv"]))  # not /tmp/SB3-<date>
-model.learn(total_timesteps=steps)
+model.learn(total_timesteps=steps, log_interval=1)  # a log row per episode
 rollouts = evaluate_policy(env, lambda obs: model.predict(obs, deterministic=True)[0], episodes=1)
 result = summarise(rollouts, mass=env.unwrapped.params.total_mass)
 distance, falls = result["distance_10s"], result["falls"]
