@@ -284,6 +284,7 @@ def _train(args: argparse.Namespace) -> dict[str, Any]:
     config = TrainConfig(
         robot=args.robot,
         reward=args.reward,
+        distance_reward=args.distance_reward,
         automaton=args.automaton,
         parent=args.parent,
         schedule=args.schedule,
@@ -308,6 +309,12 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         type=int,
         help="linear schedule: steps until the help is gone; exponential: until 1 %% is left "
         "(default: 80 %% of --steps)",
+    )
+    parser.add_argument(
+        "--distance-reward",
+        choices=("final", "progress"),
+        help="pay the distance walked at the episode's end (Harnack) or step by step as it "
+        "accrues (default: the robot's, rl.trainer.DISTANCE_REWARD)",
     )
     parser.add_argument("--net", default="64,64", help="hidden layer widths, e.g. 400,300")
     parser.add_argument(
@@ -364,6 +371,7 @@ def _experiment(args: argparse.Namespace) -> dict[str, Any]:
         steps=args.steps,
         schedule=args.schedule,
         withdraw_steps=args.withdraw_steps,
+        distance_reward=args.distance_reward,
         eval_every=args.eval_every,
         ddpg=_ddpg(args),
     )

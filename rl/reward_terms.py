@@ -14,9 +14,16 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 | `energy`   | -sum abs(normalised torque), each torque divided by its limit                    |
 | `distance` | at the episode's last step (fall or time limit): the stance foot's forward       |
 |            | travel (m) since the start; 0 on every other step                                |
+| `progress` | the stance foot's forward travel (m) in this step, the jump to the new stance    |
+|            | foot at a touchdown included: over an episode these add up to `distance`          |
 
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
+
+`progress` pays the final distance as it accrues. Both give an episode the same undiscounted
+return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
+hundred steps, and cannot predict it at all: how far the foot has come since the start is not
+in the observation.
 """
 
 from __future__ import annotations
@@ -28,7 +35,7 @@ from toolbox.rewards import OrthantReward, forward_reward
 
 __all__ = ["HARNACK_WEIGHTS", "TERMS", "RewardTerms", "check_weights"]
 
-TERMS: tuple[str, ...] = ("or", "for", "alive", "fall", "jerk", "energy", "distance")
+TERMS: tuple[str, ...] = ("or", "for", "alive", "fall", "jerk", "energy", "distance", "progress")
 HARNACK_WEIGHTS: dict[str, float] = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
 
 
@@ -53,7 +60,7 @@ class RewardTerms:
     """All terms of one environment, step by step: `__call__` returns the step's reward and
     writes `reward_<name>` (the weighted contribution) of every term into the step's info."""
 
-    __slots__ = ("_orthant", "_prev_action", "_prev_hip_x", "_w", "keys", "weights")
+    __slots__ = ("_orthant", "_prev_action", "_prev_hip_x", "_prev_travel", "_w", "keys", "weights")
 
     def __init__(self, weights: Mapping[str, float] | None, automaton: str = "harnack") -> None:
         self.weights = check_weights(weights)
@@ -62,6 +69,7 @@ class RewardTerms:
         self._w = tuple(self.weights.get(name, 0.0) for name in TERMS)
         self._prev_action: list[float] | None = None
         self._prev_hip_x = 0.0
+        self._prev_travel = 0.0
 
     @property
     def automaton(self) -> str:
@@ -77,6 +85,7 @@ class RewardTerms:
         self._orthant.reset(state)
         self._prev_action = None
         self._prev_hip_x = hip_x
+        self._prev_travel = 0.0
 
     def __call__(
         self,
@@ -85,28 +94,31 @@ class RewardTerms:
         action: list[float],
         effort: float,
         fell: bool,
-        final_distance: float | None,
+        travel: float,
+        ended: bool,
         info: dict[str, Any],
     ) -> float:
         """One step: `action` the clipped normalised action, `effort` the sum of absolute
-        normalised torques, `final_distance` the stance foot's travel at the episode's last
-        step (None before); the terms go into `info` (one dict per step, not a second one to
-        merge)."""
+        normalised torques, `travel` the stance foot's forward travel since the start, `ended`
+        whether this is the episode's last step; the terms go into `info` (one dict per step,
+        not a second one to merge)."""
         prev = self._prev_action
         jerk = 0.0
         if prev is not None:
             for a, b in zip(action, prev, strict=True):
                 jerk += (a - b) * (a - b)
-        w_or, w_for, w_alive, w_fall, w_jerk, w_energy, w_distance = self._w
+        w_or, w_for, w_alive, w_fall, w_jerk, w_energy, w_distance, w_progress = self._w
         r_or = w_or * self._orthant(state)
         r_for = w_for * forward_reward(hip_x, self._prev_hip_x)
         r_alive = 0.0 if fell else w_alive
         r_fall = -w_fall if fell else 0.0
         r_jerk = -w_jerk * jerk
         r_energy = -w_energy * effort
-        r_distance = 0.0 if final_distance is None else w_distance * final_distance
+        r_distance = w_distance * travel if ended else 0.0
+        r_progress = w_progress * (travel - self._prev_travel)
         self._prev_action = action
         self._prev_hip_x = hip_x
+        self._prev_travel = travel
         info["reward_or"] = r_or
         info["reward_for"] = r_for
         info["reward_alive"] = r_alive
@@ -114,4 +126,5 @@ class RewardTerms:
         info["reward_jerk"] = r_jerk
         info["reward_energy"] = r_energy
         info["reward_distance"] = r_distance
-        return r_or + r_for + r_alive + r_fall + r_jerk + r_energy + r_distance
+        info["reward_progress"] = r_progress
+        return r_or + r_for + r_alive + r_fall + r_jerk + r_energy + r_distance + r_progress

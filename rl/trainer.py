@@ -37,6 +37,7 @@ from robots.registry import get_robot
 from toolbox.errors import GuidewalkError
 
 __all__ = [
+    "DISTANCE_REWARD",
     "REWARDS",
     "CheckpointError",
     "TrainConfig",
@@ -78,6 +79,15 @@ REWARDS: dict[str, dict[str, float]] = {
     "or+for": {"or": 0.005, "for": 0.005, **_PENALTIES},
 }
 """Reward presets by the name `guidewalk train --reward` takes."""
+
+DISTANCE_REWARD = {"infant-planar": "progress"}
+"""Per robot, how the presets pay the distance walked where it is not Harnack's "final" (all of
+it at the episode's last step): "progress" pays each step's share as it accrues
+(`rl.reward_terms`), the same undiscounted return. Measured on the infant (p+or, help withdrawn
+linearly over the first 50k of 500k steps, buffer emptied then, seeds 0-2): the farthest
+unassisted evaluations without a fall went 4.83, 7.50 and 14.31 m with "progress", against
+6.70, 2.44 and 2.17 m with "final" (README, "The infant's legs"). The compass is left as
+measured for its experiment."""
 
 TARGET_SPEED = {"compass": 0.8, "infant-planar": 0.5, "infant": 0.5, "bolt": 0.5, "mimo": 0.5}
 """Walking speed (m/s) the parent leads towards: the virtual-gravity compass walks at about
@@ -141,10 +151,17 @@ class CheckpointError(GuidewalkError):
     """A checkpoint that cannot be read, or belongs to another run's configuration."""
 
 
-def reward_weights(name: str) -> dict[str, float]:
+def reward_weights(name: str, distance: str = "final") -> dict[str, float]:
+    """The weights of preset `name`, its distance term paid as `distance` says ("final" or
+    "progress", see DISTANCE_REWARD)."""
     if name not in REWARDS:
         raise ValueError(f"unknown reward {name!r}; choose from {', '.join(REWARDS)}")
-    return dict(REWARDS[name])
+    weights = dict(REWARDS[name])
+    if distance == "progress":
+        weights["progress"] = weights.pop("distance")
+    elif distance != "final":
+        raise ValueError(f'distance_reward must be "final" or "progress", got {distance!r}')
+    return weights
 
 
 @dataclass(frozen=True)
@@ -155,6 +172,10 @@ class TrainConfig:
     """Robot name (`guidewalk robots`); its environment is the registry's."""
     reward: str = "or"
     """Reward preset: "or", "for" or "or+for" (see REWARDS)."""
+    distance_reward: str | None = None
+    """How the preset pays the distance walked: "final" at the episode's last step (Harnack),
+    "progress" step by step as it accrues; None takes DISTANCE_REWARD of the robot, else
+    "final"."""
     automaton: str = "harnack"
     """Automaton variant of the orthant reward."""
     parent: str = "tuned"
@@ -203,7 +224,7 @@ class TrainConfig:
     """DDPG's hyperparameters (64-64 networks by default: the compass is a small task)."""
 
     def __post_init__(self) -> None:
-        reward_weights(self.reward)
+        self.weights()
         if self.parent not in ("tuned", "none"):
             raise ValueError(f'parent must be "tuned" or "none", got {self.parent!r}')
         for name in ("steps", "eval_every", "eval_episodes", "trial_episodes", "checkpoint_every"):
@@ -216,6 +237,11 @@ class TrainConfig:
         if self.warmup_steps is not None and not 0 <= self.warmup_steps < self.steps:
             raise ValueError(f"warmup_steps must lie in [0, steps), got {self.warmup_steps}")
         get_robot(self.robot)
+
+    def weights(self) -> dict[str, float]:
+        """The reward terms' weights of this run."""
+        distance = self.distance_reward or DISTANCE_REWARD.get(self.robot, "final")
+        return reward_weights(self.reward, distance)
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
@@ -487,7 +513,7 @@ def make_env(config: TrainConfig, assistance: ParentSystem | None = None) -> gym
     `assistance` (None: unassisted, as every evaluation is)."""
     return gym.make(
         get_robot(config.robot).env_id,
-        rewards=reward_weights(config.reward),
+        rewards=config.weights(),
         automaton=config.automaton,
         assistance=assistance,
         **dict(config.env_kwargs),

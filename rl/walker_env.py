@@ -319,12 +319,12 @@ class WalkerEnv(MujocoEnv):
         fell = self._fallen()
         truncated = not fell and self._steps >= self._max_steps
         ended = fell or truncated
-        final = self._stance_foot_x() - self._start_x if ended else None
+        travel = self._stance_foot_x() - self._start_x
         hip_x = self._hip_x()
         info = self._step_info(touchdown, hip_x)
-        reward = self._rewards(state, hip_x, clipped, effort, fell, final, info)
+        reward = self._rewards(state, hip_x, clipped, effort, fell, travel, ended, info)
         if ended:
-            info.update(self._summary(final))
+            info.update(self._summary(travel))
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, fell, truncated, info

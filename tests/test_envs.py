@@ -158,6 +158,24 @@ def test_every_reward_term_is_in_info_and_sums_to_the_reward(env_id):
     env.close()
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_progress_adds_up_to_the_final_distance(env_id):
+    env = make(env_id, rewards={"distance": 1.0, "progress": 1.0}, episode_duration=2.0)
+    env.reset(seed=0)
+    env.action_space.seed(0)  # a run with a touchdown on every robot
+    paid, touchdowns, done = [], 0, False
+    while not done:
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        paid.append(info["reward_progress"])
+        touchdowns += info["touchdown"]
+        done = terminated or truncated
+    assert sum(paid) == pytest.approx(info["reward_distance"], abs=1e-12)
+    assert info["reward_distance"] == info["distance"] != 0.0
+    assert touchdowns >= 1  # the jump to the new stance foot was paid too
+    assert paid[:-1].count(0.0) < len(paid) - 1  # paid on the way, not only at the end
+    env.close()
+
+
 def test_compass_defaults_to_harnack_weights_and_rejects_unknown_terms():
     env = make("guidewalk/Compass-v0")
     assert env.reward_weights == HARNACK_WEIGHTS

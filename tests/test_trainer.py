@@ -137,6 +137,7 @@ def test_train_command_passes_its_options(tmp_path, capsys):
     argv = ["train", "--steps", "300", "--eval-every", "300", "--net", "16,16", "--td3"]
     argv += ["--schedule", "linear", "--withdraw-steps", "200", "--refill", "50"]
     argv += ["--x0", "1,0.5", "--schedule-param", "decay_steps=400"]
+    argv += ["--distance-reward", "progress"]
     assert guidewalk.main([*argv, "--out", str(tmp_path), "--no-progress", "--json"]) == 0
     last = json.loads(capsys.readouterr().out)
     assert last["step"] == 300
@@ -144,6 +145,7 @@ def test_train_command_passes_its_options(tmp_path, capsys):
     config = json.loads((tmp_path / "config.json").read_text())
     assert (config["withdraw_steps"], config["refill"]) == (200, 50)
     assert config["x0"] == [1.0, 0.5] and config["schedule_params"] == {"decay_steps": 400}
+    assert config["distance_reward"] == "progress"
     assert config["ddpg"]["twin_critics"] and config["ddpg"]["policy_delay"] == 2
     assert config["ddpg"]["hidden"] == [16, 16]
 
@@ -154,6 +156,15 @@ def test_train_command_rejects_malformed_options(option, tmp_path, capsys):
         guidewalk.main(["train", *option, "--out", str(tmp_path)])
     assert exit_.value.code == 2
     assert "expected" in capsys.readouterr().err
+
+
+def test_distance_reward_is_paid_as_the_robot_needs():
+    harnack = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
+    assert TrainConfig(robot="compass").weights() == harnack
+    progress = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "progress": 1.0}
+    assert TrainConfig(robot="infant-planar").weights() == progress
+    assert TrainConfig(robot="infant-planar", distance_reward="final").weights() == harnack
+    assert TrainConfig(robot="compass", distance_reward="progress").weights() == progress
 
 
 def test_bad_configuration():
@@ -167,6 +178,8 @@ def test_bad_configuration():
         tiny(100, withdraw_steps=0)
     with pytest.raises(ValueError, match="refill"):
         tiny(100, refill=-1)
+    with pytest.raises(ValueError, match="distance_reward"):
+        tiny(100, distance_reward="halfway")
 
 
 def test_compass_parent_is_the_environments_walkers(tmp_path):
