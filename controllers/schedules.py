@@ -18,11 +18,12 @@ every change of x.
 
 from __future__ import annotations
 
+import inspect
 import math
 import operator
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Any, ClassVar, Self
 
 import numpy as np
@@ -114,6 +115,11 @@ class Schedule(ABC):
     def from_params(cls, x0: ArrayLike, **params: Any) -> Self:
         """The schedule from x0 and the plain-typed `params` (the inverse of `params`)."""
         return cls(x0, **params)
+
+    @classmethod
+    def param_names(cls) -> tuple[str, ...]:
+        """The names `from_params` takes besides x0."""
+        return tuple(inspect.signature(cls.__init__).parameters)[2:]
 
     @property
     @abstractmethod
@@ -354,6 +360,10 @@ class LearnerCentredCurriculum(Schedule):
     ) -> Self:
         return cls(x0, CurriculumParams(**params), reference_return)
 
+    @classmethod
+    def param_names(cls) -> tuple[str, ...]:
+        return (*(f.name for f in fields(CurriculumParams)), "reference_return")
+
     @property
     def params(self) -> dict[str, Any]:
         return {**asdict(self._params), "reference_return": self._given_reference}
@@ -449,4 +459,13 @@ def make_schedule(name: str, x0: ArrayLike, **params: Any) -> Schedule:
         raise ValueError(
             f"unknown schedule {name!r}; choose one of {', '.join(SCHEDULES)}"
         ) from None
-    return cls.from_params(x0, **params)
+    unknown = sorted(set(params) - set(cls.param_names()))
+    if unknown:
+        raise ValueError(
+            f"schedule {name!r} has no parameter {', '.join(unknown)}; it takes "
+            f"{', '.join(cls.param_names()) or 'none'}"
+        )
+    try:
+        return cls.from_params(x0, **params)
+    except TypeError as exc:  # a value of the wrong type, such as text for a number
+        raise ValueError(f"schedule {name!r}: a parameter of the wrong type ({exc})") from None

@@ -91,7 +91,7 @@ def register(
         type=_param,
         default=[],
         metavar="NAME=VALUE",
-        help="a schedule argument, e.g. half_life=20000 or retain=0.7 (repeatable)",
+        help="a schedule argument, e.g. half_life=20000 or retain_threshold=0.7 (repeatable)",
     )
     train.add_argument(
         "--refill",

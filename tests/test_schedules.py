@@ -363,6 +363,12 @@ def test_make_schedule_builds_every_schedule():
     assert built[3].params["advance_threshold"] == 0.9
     with pytest.raises(ValueError, match="unknown schedule 'cosine'; choose one of constant"):
         make_schedule("cosine", X0)
+    with pytest.raises(ValueError, match="'linear' has no parameter half_life; it takes decay_"):
+        make_schedule("linear", X0, half_life=5.0)
+    with pytest.raises(ValueError, match="'constant' has no parameter floor; it takes none"):
+        make_schedule("constant", X0, floor=0.1)
+    with pytest.raises(ValueError, match="'curriculum': a parameter of the wrong type"):
+        make_schedule("curriculum", X0, retain_threshold="0.5")
 
 
 @pytest.mark.parametrize(
