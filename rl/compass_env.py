@@ -120,8 +120,9 @@ class CompassEnv(WalkerEnv):
     hip's x position is not observed (it is `info["x_position"]`).
 
     ## Rewards
-    Chosen by `rewards={name: weight}` among `or`, `for`, `alive`, `fall`, `jerk`, `energy` and
-    `distance` (see `rl.reward_terms`; penalties are negative terms, so weights are positive).
+    Chosen by `rewards={name: weight}` among `or`, `for`, `alive`, `fall`, `jerk`, `energy`,
+    `distance` and `progress` (see `rl.reward_terms`; penalties are negative terms, so weights
+    are positive).
     The default is Harnack et al.'s: 0.01 r_or - 0.001 |a_t - a_(t-1)|^2 - 10 [fall]
     + 1 [final stance-foot distance, at the last step]. `info["reward_<name>"]` holds each
     term's weighted contribution at every step.

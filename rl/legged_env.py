@@ -90,9 +90,11 @@ class LeggedEnv(WalkerEnv):
 
     ## Rewards
     As the compass's (`rl.reward_terms`): chosen by `rewards={name: weight}` among `or`, `for`,
-    `alive`, `fall`, `jerk`, `energy` and `distance`; default Harnack et al.'s weights. `or`
-    reads the gait phase's (theta1, theta2, dtheta1, dtheta2), `for` the base's x, `energy`
-    the sum of absolute normalised torques, `distance` the stance foot's travel at the last step.
+    `alive`, `fall`, `jerk`, `energy`, `distance` and `progress`; default Harnack et al.'s
+    weights. `or` reads the gait phase's (theta1, theta2, dtheta1, dtheta2), `for` the base's
+    x, `energy` the sum of absolute normalised torques, `distance` the stance foot's travel at
+    the last step, `progress` its travel in each step (the trainer's infant-planar presets pay
+    the distance so, `rl.trainer.DISTANCE_REWARD`).
 
     ## Starting State
     The registry's standing configuration (the description's posture, base upright, feet on the
