@@ -113,9 +113,10 @@ CURRICULUM: dict[str, dict[str, Any]] = {
     # the search stall at |x| ~ 0.2 |x0|, where the policy still needs the catch.
     "compass": _WITHDRAW_WITHIN_BUDGET,
     # The infant's 500k steps give 80 iterations after its warm-up, still too few for Yu's
-    # steps: the compass's parameters, not tuned for the infant. It stalls at 0.4-0.5 |x0|
-    # there; a linear withdrawal over 50k steps with the buffer emptied (REFILL) went farther,
-    # though without a gait: see the README's "The infant's legs".
+    # steps: the compass's parameters, not tuned for the infant. With the accrued distance
+    # (DISTANCE_REWARD), seeds 1 and 2 reach x = 0 at 295k and 245k steps and then walk 5.05
+    # and 5.14 m without a fall; seed 0 stalls at 0.39 |x0|. A linear withdrawal over the
+    # first 50k steps went farther (README, "The infant's legs").
     "infant-planar": _WITHDRAW_WITHIN_BUDGET,
 }
 """Per robot, `CurriculumParams` fields that replace Yu's defaults (schedule_params override)."""
@@ -134,7 +135,8 @@ transitions' next states carry the parent's forces: an off-policy critic replayi
 on predicting help that is gone. Measured on the infant (p+or, help withdrawn linearly over
 the first 50k of 500k steps, seed 0): with the 1M-transition buffer kept, unassisted training
 episodes lasted 50-130 steps for the next 130k steps; emptied, they lasted 300-800 steps
-within 40k, and evaluations went up to 6.7 m without a fall (README, "The infant's legs").
+within 40k, and evaluations went up to 6.7 m without a fall (README, "The infant's legs"; both
+measured with the final distance).
 The compass is left as measured for its experiment."""
 
 BALANCE = {"compass": (0.97, True)}
