@@ -622,8 +622,8 @@ def load_policy(out: str | Path, best: bool = False) -> tuple[DDPG, TrainConfig]
 def evaluate_run(
     out: str | Path, episodes: int = 3, seed: int = 0, best: bool = False
 ) -> dict[str, Any]:
-    """Unassisted deterministic rollouts of a run's final (or best) policy, with gait
-    metrics."""
+    """Unassisted deterministic rollouts of a run's final (or best) policy: gait metrics
+    (means over the episodes) and each episode's distance and fall."""
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     agent, config = load_policy(out, best=best)
@@ -640,4 +640,7 @@ def evaluate_run(
         "parent": config.parent,
         "policy": BEST_POLICY if best else POLICY,
         **summarise(rollouts, mass),
+        # the means hide a policy that walks 15 m from one start and stands from the next
+        "episode_distances": [r.distance for r in rollouts],
+        "episode_falls": [r.fell for r in rollouts],
     }

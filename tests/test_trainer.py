@@ -4,6 +4,7 @@ import csv
 import json
 import pickle
 
+import numpy as np
 import pytest
 
 import guidewalk
@@ -108,8 +109,12 @@ def test_evaluate_reports_gait_metrics(finished, capsys):
         "step_period_cv",
     ):
         assert key in result
-    assert guidewalk.main(["evaluate", str(finished), "--episodes", "1", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["episodes"] == 1
+    assert guidewalk.main(["evaluate", str(finished), "--episodes", "3", "--json"]) == 0
+    three = json.loads(capsys.readouterr().out)
+    assert three["episodes"] == len(three["episode_distances"]) == len(three["episode_falls"]) == 3
+    assert np.mean(three["episode_distances"]) == pytest.approx(three["distance_10s"])
+    assert sum(three["episode_falls"]) == three["falls"]
+    assert three["episode_distances"][0] == result["distance_10s"]  # the same first start
 
 
 def test_config_of_another_version_loads_without_its_unknown_fields(finished):
