@@ -20,7 +20,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-COMMAND_MODULES = ("robots.cli", "toolbox.cli", "controllers.cli", "rl.cli")
+COMMAND_MODULES = ("robots.cli", "toolbox.cli", "controllers.cli", "rl.faces.cli")
 USER_ERRORS: tuple[type[BaseException], ...] = (ValueError, FileNotFoundError, KeyError)
 
 

@@ -166,6 +166,14 @@ class ParentSystem:
             return self.target_speed
         return self.target_speed * min(1.0, time / self.ramp_time)
 
+    def state_dict(self) -> dict[str, list[float] | None]:
+        """What the wrench remembers between steps (the strength is the schedule's)."""
+        return {"last": None if self._last is None else list(self._last)}
+
+    def load_state_dict(self, state: dict[str, list[float] | None]) -> None:
+        last = state["last"]
+        self._last = None if last is None else (float(last[0]), float(last[1]))
+
     def reset(self) -> None:
         """Forget the last speed error (call at the start of an episode)."""
         self._last = None

@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pinocchio as pin
 
+from robots.compass import HARNACK_START, HARNACK_TORQUE_RANGE
 from toolbox.compass import CompassWalker
 from toolbox.hybrid import Controller, simulate
 
@@ -39,11 +40,6 @@ __all__ = [
 
 ACTUATION = np.array([[1.0, 1.0], [0.0, -1.0]])
 """S: generalised forces on (theta1, theta2) from (ankle torque u1, hip torque u2)."""
-HARNACK_TORQUE_RANGE = (-2.0, 0.0)
-"""Harnack et al.'s actuator range for both u1 and u2 (N m)."""
-HARNACK_START = (0.0, 0.0, -0.4, 2.0)
-"""Harnack et al.'s start state: legs together, the stance leg falling forward, the swing leg
-swinging through."""
 
 
 class VirtualGravityController:

@@ -10,9 +10,12 @@ baseline's 7.65 m at 50k steps). --quick trains 600 steps, only to show the pipe
 import argparse
 from pathlib import Path
 
-from rl.ddpg import DDPGConfig
-from rl.run_figures import write_run_figures
-from rl.trainer import BEST_POLICY, TrainConfig, evaluate_run, train
+from rl.faces.figures import write_run_figures
+from rl.learning.config import TrainConfig
+from rl.learning.ddpg import DDPGConfig
+from rl.learning.evaluation import evaluate_run
+from rl.learning.run_dir import RunDir
+from rl.learning.trainer import train
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", type=Path, default=Path("out"))
@@ -30,9 +33,9 @@ config = TrainConfig(
     robot="compass", reward="or", parent="tuned", schedule="curriculum", seed=args.seed, **budget
 )
 run = args.out / "p+or"
-train(config, run, progress=not args.quick)
+train(config, run, progress=not args.quick, overwrite=True)
 for label, best in (("final", False), ("best", True)):
-    if best and not (run / BEST_POLICY).exists():
+    if best and not RunDir(run).policy_path(best=True).exists():
         print("best: none (every unassisted evaluation fell)")
         continue
     evaluation = evaluate_run(run, episodes=1, seed=args.seed, best=best)

@@ -11,9 +11,9 @@ separate the models, only to run the pipeline in minutes; the paper's setting is
 import argparse
 from pathlib import Path
 
-from rl.ddpg import DDPGConfig
-from rl.experiment import run_experiment
-from rl.trainer import TrainConfig
+from rl.learning.config import TrainConfig
+from rl.learning.ddpg import DDPGConfig
+from rl.learning.experiment import run_experiment
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", type=Path, default=Path("out"))
@@ -30,6 +30,8 @@ base = TrainConfig(
     eval_every=min(1_000, steps),
     ddpg=DDPGConfig(hidden=(32, 32)),
 )
-summary = run_experiment(base, seeds, args.out / "experiment", workers=args.workers, progress=print)
+summary = run_experiment(
+    base, seeds, args.out / "experiment", workers=args.workers, progress=print, overwrite=True
+)
 print((args.out / "experiment" / "table.md").read_text())
 print("figure:", summary["figure"])

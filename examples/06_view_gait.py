@@ -19,10 +19,10 @@ import imageio.v3 as iio
 import numpy as np
 
 from controllers.virtual_gravity import VirtualGravityController
-from rl.baselines import ENV_ID, normalised_action
-from rl.replay import record_rollout
-from rl.video import render_frames, write_video
-from rl.viewer import write_html
+from rl.faces.replay import record_rollout
+from rl.faces.video import render_frames, write_video
+from rl.faces.viewer import write_html
+from rl.learning.baselines import ENV_ID, normalised_action
 from robots.compass import compass_description
 from toolbox.compass import CompassWalker
 from toolbox.plots import plot_orthant_timeline, plot_phase_portrait

@@ -9,8 +9,8 @@ file (OUT/<robot>_standing.html). --quick checks the dynamics at 2 random states
 import argparse
 from pathlib import Path
 
-from rl.replay import pose_replay
-from rl.viewer import write_html
+from rl.faces.replay import pose_replay
+from rl.faces.viewer import write_html
 from robots.analysis import analyze_robot
 from robots.registry import get_robot
 

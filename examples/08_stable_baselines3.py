@@ -15,8 +15,8 @@ from stable_baselines3 import TD3
 from stable_baselines3.common.logger import configure
 
 import rl  # noqa: F401  (registers the guidewalk environments)
-from rl.evaluation import evaluate_policy, summarise
-from rl.trainer import reward_weights
+from rl.learning.config import reward_weights
+from rl.learning.evaluation import evaluate_policy, summarise
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", type=Path, default=Path("out"))

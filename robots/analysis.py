@@ -30,7 +30,6 @@ def analyze_robot(name: str, states: int = 10, seed: int = 0) -> dict[str, Any]:
     torques = _standing_torques(robot, description, model, q)
     return {
         "robot": robot.name,
-        "env_id": robot.env_id,
         "dof": model.nv,
         "total_mass": description.total_mass,
         "leg_length": _leg_length(robot, model),

@@ -1,4 +1,5 @@
-"""`guidewalk robots`: the robots guidewalk knows, their environment ids and degrees of freedom."""
+"""`guidewalk robots`: the robots guidewalk knows and their degrees of freedom (the rl layer adds
+the environment ids of those it can train)."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ def register(
     sub = subparsers.add_parser(
         "robots",
         parents=[common],
-        help="list the robots with their environment ids and degrees of freedom",
+        help="list the robots with their degrees of freedom and environment ids",
     )
     sub.set_defaults(run=_list_robots, render=_render_robots)
     parsers["robots"] = sub
@@ -24,15 +25,14 @@ def register(
 
 def _list_robots(args: argparse.Namespace) -> dict[str, Any]:
     return {
-        "robots": [
-            {"name": r.name, "env_id": r.env_id, "dof": r.dof, "summary": r.summary}
-            for r in ROBOTS.values()
-        ]
+        "robots": [{"name": r.name, "dof": r.dof, "summary": r.summary} for r in ROBOTS.values()]
     }
 
 
 def _render_robots(result: dict[str, Any]) -> str:
-    rows = [(r["name"], r["env_id"], str(r["dof"]), r["summary"]) for r in result["robots"]]
+    rows = [
+        (r["name"], r.get("env_id") or "-", str(r["dof"]), r["summary"]) for r in result["robots"]
+    ]
     widths = [max(len(row[i]) for row in rows) for i in range(3)]
     return "\n".join(
         "  ".join(cell.ljust(width) for cell, width in zip(row[:3], widths, strict=True))

@@ -18,7 +18,20 @@ from dataclasses import asdict, dataclass, replace
 
 from robots.description import Body, Geom, Inertial, Joint, RobotDescription, Site
 
-__all__ = ["PRESETS", "CompassParams", "compass_description", "compass_params"]
+__all__ = [
+    "HARNACK_START",
+    "HARNACK_TORQUE_RANGE",
+    "PRESETS",
+    "CompassParams",
+    "compass_description",
+    "compass_params",
+]
+
+HARNACK_TORQUE_RANGE = (-2.0, 0.0)
+"""Harnack et al.'s actuator range for both u1 (ankle) and u2 (hip) (N m)."""
+HARNACK_START = (0.0, 0.0, -0.4, 2.0)
+"""Harnack et al.'s start state (theta1, theta2, dtheta1, dtheta2): legs together, the stance
+leg falling forward, the swing leg swinging through."""
 
 LEG_AXIS = (0.0, -1.0, 0.0)
 """Hinge axis of both legs: rotation about -y moves a hanging foot towards +x."""

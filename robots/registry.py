@@ -19,13 +19,12 @@ __all__ = ["ROBOTS", "Robot", "get_robot"]
 
 @dataclass(frozen=True)
 class Robot:
-    """A robot's entry: how to build its description and how its environment knows it."""
+    """A robot's entry: how to build its description and what a walker needs to know of it (its
+    learning settings and environment are in `rl.profiles`)."""
 
     name: str
     description: Callable[[], RobotDescription]
     """Builds the description (MIMo's reads the folder named by $MIMO_ASSETS)."""
-    env_id: str
-    """Gymnasium id of its walking environment."""
     dof: int
     """Degrees of freedom, the length of v (6 of them for a free-floating base)."""
     foot_sites: tuple[str, ...]
@@ -68,7 +67,6 @@ ROBOTS: dict[str, Robot] = {
         Robot(
             "compass",
             compass_description,
-            "guidewalk/Compass-v0",
             4,
             ("foot_a", "foot_b"),
             "hip",
@@ -77,7 +75,6 @@ ROBOTS: dict[str, Robot] = {
         Robot(
             "infant-planar",
             lambda: infant_description(planar=True),
-            "guidewalk/InfantPlanar-v0",
             9,
             ("left_sole", "right_sole"),
             "pelvis",
@@ -86,7 +83,6 @@ ROBOTS: dict[str, Robot] = {
         Robot(
             "infant",
             infant_description,
-            "guidewalk/Infant-v0",
             18,
             ("left_sole", "right_sole"),
             "pelvis",
@@ -95,7 +91,6 @@ ROBOTS: dict[str, Robot] = {
         Robot(
             "bolt",
             bolt_description,
-            "guidewalk/Bolt-v0",
             12,
             ("left_sole", "right_sole"),
             "base_link",
@@ -104,7 +99,6 @@ ROBOTS: dict[str, Robot] = {
         Robot(
             "talos_legs",
             talos_legs_description,
-            "guidewalk/TalosLegs-v0",
             18,
             ("left_sole", "right_sole"),
             "base_link",
@@ -113,7 +107,6 @@ ROBOTS: dict[str, Robot] = {
         Robot(
             "mimo",
             mimo_description,
-            "guidewalk/MIMo-v0",
             22,
             ("left_sole", "right_sole"),
             "hip",

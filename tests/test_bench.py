@@ -6,8 +6,8 @@ import tempfile
 import mujoco
 import pytest
 
-from rl.bench import benchmark
-from rl.bench_train import benchmark_training
+from rl.faces.bench import benchmark
+from rl.faces.bench_train import benchmark_training
 
 
 def test_env_benchmark_reports_both_rates_and_restores_mujoco():

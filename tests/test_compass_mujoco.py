@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from rl.compass_check import passive_mujoco_walk
-from rl.compass_env import HARNACK_START, CompassEnv
+from rl.envs.compass import HARNACK_START, CompassEnv
+from rl.envs.compass_check import passive_mujoco_walk
 from toolbox.compass import CompassWalker
 from toolbox.hybrid import simulate_step
 from toolbox.limit_cycle import find_limit_cycle

@@ -12,7 +12,7 @@ import torch
 import torch.nn.functional as F
 from gymnasium.spaces import Box
 
-from rl.ddpg import (
+from rl.learning.ddpg import (
     DDPG,
     MLP,
     DDPGConfig,

@@ -11,9 +11,9 @@ from gymnasium.utils.env_checker import check_env
 
 import rl
 from controllers.assistance import Assistance, ConstantWrench
-from rl.reward_terms import HARNACK_WEIGHTS, TERMS
+from rl.envs.reward_terms import HARNACK_WEIGHTS, TERMS
 
-ENV_IDS = list(rl.ENV_IDS)
+ENV_IDS = list(rl.envs.ENV_IDS)
 GOSWAMI_FIXED_POINT = (0.218775, -0.323775, -1.092867, -0.376135)
 """Post-impact state of the passive goswami gait on the 0.0525 rad slope (README)."""
 SUMMARY = ("distance", "mean_speed", "steps_taken", "cycle_adherence", "episode_time")
@@ -183,7 +183,7 @@ def test_compass_defaults_to_harnack_weights_and_rejects_unknown_terms():
     env.close()
     assert make("guidewalk/Compass-v0", automaton="paper").automaton == "paper"
     with pytest.raises(ValueError, match="unknown reward term"):
-        make("guidewalk/Compass-v0", rewards={"speed": 1.0})
+        make("guidewalk/Compass-v0", rewards={"velocity": 1.0})
     with pytest.raises(ValueError, match="finite"):
         make("guidewalk/Compass-v0", rewards={"or": math.nan})
 
@@ -283,7 +283,7 @@ def test_cycle_adherence_is_that_of_the_episode_states():
 
 @pytest.mark.parametrize("env_id", ["guidewalk/InfantPlanar-v0", "guidewalk/Bolt-v0"])
 def test_physics_substeps_are_those_of_mj_step(env_id):
-    """The step split at mj_step1/mj_step2 (rl.walker_env) integrates bit for bit as
+    """The step split at mj_step1/mj_step2 (rl.envs.walker) integrates bit for bit as
     mj_step(nstep=frame_skip) does, falls and contacts included, and leaves the gait phase's
     position and velocity sensors those of the new state."""
     env = make(env_id)

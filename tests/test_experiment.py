@@ -6,15 +6,15 @@ import math
 import numpy as np
 import pytest
 
-from rl.ddpg import DDPGConfig
-from rl.experiment import (
+from rl.learning.ddpg import DDPGConfig
+from rl.learning.experiment import (
     MODELS,
     best_so_far,
     confidence_interval,
     run_experiment,
     walking_record,
 )
-from rl.trainer import TrainConfig
+from rl.learning.trainer import TrainConfig
 
 BASE = TrainConfig(
     robot="compass",

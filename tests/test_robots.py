@@ -13,6 +13,7 @@ import pinocchio as pin
 import pytest
 
 import guidewalk
+from rl.profiles import PROFILES
 from robots.analysis import analyze_robot, mujoco_check, random_state
 from robots.description import Body, Inertial, RobotDescription
 from robots.infant import infant_description
@@ -128,7 +129,8 @@ def test_robots_command_lists_every_robot(capsys: pytest.CaptureFixture[str]) ->
     assert guidewalk.main(["robots", "--json"]) == 0
     listed = json.loads(capsys.readouterr().out)["robots"]
     assert [(r["name"], r["env_id"], r["dof"]) for r in listed] == [
-        (r.name, r.env_id, r.dof) for r in ROBOTS.values()
+        (r.name, PROFILES[r.name].env_id if r.name in PROFILES else None, r.dof)
+        for r in ROBOTS.values()
     ]
 
 

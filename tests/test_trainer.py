@@ -1,4 +1,5 @@
-"""The trainer on tiny budgets: files, exact resume, checkpoint errors, evaluation."""
+"""The trainer on tiny budgets: files, exact resume, checkpoint errors, run folders that
+survive a mistaken train, evaluation."""
 
 import csv
 import json
@@ -6,25 +7,26 @@ import pickle
 
 import numpy as np
 import pytest
+import torch
 
 import guidewalk
-from rl.ddpg import DDPGConfig
-from rl.trainer import (
-    CHECKPOINT,
-    CURRICULUM,
-    CheckpointError,
-    TrainConfig,
-    Trainer,
-    evaluate_run,
-    train,
-)
+from rl.learning.config import TrainConfig
+from rl.learning.ddpg import DDPGConfig
+from rl.learning.evaluation import evaluate_run
+from rl.learning.experiment import run_experiment
+from rl.learning.run_dir import CheckpointError, RunDir, RunExistsError
+from rl.learning.trainer import Trainer, train
+from rl.profiles import PROFILES, NoProfileError
+from robots.registry import ROBOTS
+
+CHECKPOINT = RunDir.CHECKPOINT
 
 TIMING = ("steps_per_s", "wall_time")
 
 
-def tiny(steps: int, **overrides) -> TrainConfig:
+def tiny(steps: int, robot: str = "compass", **overrides) -> TrainConfig:
     return TrainConfig(
-        robot="compass",
+        robot=robot,
         steps=steps,
         eval_every=300,
         checkpoint_every=600,
@@ -58,15 +60,30 @@ def test_run_writes_curve_checkpoint_policy_and_tensorboard(finished):
     assert any((finished / "tensorboard").iterdir())
 
 
-def test_resumed_run_equals_uninterrupted(tmp_path):
+@pytest.mark.parametrize("robot", ["compass", "infant-planar"])
+def test_resumed_run_equals_uninterrupted(tmp_path, robot):
     whole, halves = tmp_path / "whole", tmp_path / "halves"
-    train(tiny(1200, schedule="curriculum", warmup_steps=300), whole, progress=False)
-    train(tiny(600, schedule="curriculum", warmup_steps=300), halves, progress=False)
+    config = tiny(1200, robot=robot, schedule="curriculum", warmup_steps=300)
+    train(config, whole, progress=False)
+    train(tiny(600, robot=robot, schedule="curriculum", warmup_steps=300), halves, progress=False)
     # the interrupted run was configured for 600 steps: resume it to the same total
     trainer = Trainer.resume(halves, steps=1200)
     assert trainer.step == 600
     trainer.run(progress=False)
     assert rows(halves / "progress.csv") == rows(whole / "progress.csv")
+
+
+def test_checkpoint_holds_only_tensors_and_plain_data(finished):
+    state = torch.load(finished / CHECKPOINT, weights_only=True)  # runs no pickled code
+    assert state["format"] == 2 and state["counters"]["step"] == 1200
+    assert len(state["env"]["physics"]) > 4 and state["env"]["gait"]["stance"] in (0, 1)
+
+
+def test_old_pickled_checkpoint_is_refused_in_one_line(tmp_path, capsys):
+    (tmp_path / "checkpoint.pkl").write_bytes(pickle.dumps({"format": 1}))
+    code = guidewalk.main(["train", "--out", str(tmp_path), "--resume", "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "format 1" in err and len(err.strip().splitlines()) == 1
 
 
 def test_corrupted_checkpoint_is_a_clear_error(tmp_path, finished, capsys):
@@ -75,7 +92,7 @@ def test_corrupted_checkpoint_is_a_clear_error(tmp_path, finished, capsys):
     (broken / CHECKPOINT).write_bytes((finished / CHECKPOINT).read_bytes()[:1000])
     with pytest.raises(CheckpointError, match="corrupted or not a guidewalk checkpoint"):
         Trainer.resume(broken)
-    (broken / CHECKPOINT).write_bytes(pickle.dumps({"format": 99}))
+    torch.save({"format": 99}, broken / CHECKPOINT)
     with pytest.raises(CheckpointError, match="format 99"):
         Trainer.resume(broken)
     code = guidewalk.main(["train", "--out", str(broken), "--resume", "--no-progress"])
@@ -135,7 +152,7 @@ def test_buffer_is_emptied_once_the_help_is_gone(tmp_path):
     # transition on (steps 400-900)
     assert trainer.agent.n_updates == 101 + 501
     resumed = Trainer.resume(tmp_path)
-    assert resumed.buffer_emptied and resumed.refill == 100
+    assert resumed.buffer_emptied and resumed.config.refill == 100
 
 
 def test_train_command_passes_its_options(tmp_path, capsys):
@@ -177,7 +194,7 @@ def test_bad_configuration():
         tiny(100, reward="speed")
     with pytest.raises(ValueError, match="parent"):
         tiny(100, parent="grandparent")
-    with pytest.raises(ValueError, match="unknown robot"):
+    with pytest.raises(NoProfileError, match="unknown robot"):
         TrainConfig(robot="atlas")
     with pytest.raises(ValueError, match="withdraw_steps"):
         tiny(100, withdraw_steps=0)
@@ -191,6 +208,63 @@ def test_compass_parent_is_the_environments_walkers(tmp_path):
     trainer = Trainer(tiny(300), tmp_path)
     assert trainer.mass == pytest.approx(2.0)  # Harnack's walker, not the registry's 20 kg
     assert trainer.parent.standing_height == pytest.approx(0.97) and trainer.parent.support_only
-    assert (
-        trainer.schedule.params["max_step_fraction"] == CURRICULUM["compass"]["max_step_fraction"]
-    )
+    curriculum = PROFILES["compass"].curriculum
+    assert trainer.schedule.params["max_step_fraction"] == curriculum["max_step_fraction"]
+
+
+def _snapshot(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_train_into_a_finished_run_refuses_and_touches_nothing(finished, capsys):
+    before = _snapshot(finished)
+    code = guidewalk.main(["train", "--steps", "300", "--out", str(finished), "--no-progress"])
+    assert code == 2 and "already holds a training run" in capsys.readouterr().err
+    assert _snapshot(finished) == before
+    with pytest.raises(RunExistsError):
+        Trainer(tiny(300), finished)
+
+
+def test_overwrite_replaces_the_run_whole(tmp_path):
+    train(tiny(600, schedule="linear"), tmp_path, progress=False)
+    train(tiny(300, schedule="linear"), tmp_path, progress=False, overwrite=True)
+    assert [int(r["step"]) for r in rows(tmp_path / "progress.csv")] == [300]
+    assert json.loads((tmp_path / "config.json").read_text())["steps"] == 300
+
+
+def test_experiment_refuses_folders_that_hold_runs(tmp_path):
+    train(tiny(300), tmp_path / "or" / "seed0", progress=False)
+    with pytest.raises(RunExistsError):
+        run_experiment(tiny(300), 1, tmp_path, models=("or",))
+
+
+def test_config_resolves_the_profile_so_old_runs_keep_their_settings():
+    config = TrainConfig(robot="infant-planar", steps=1000).resolved()
+    assert config.refill == PROFILES["infant-planar"].refill and config.warmup_steps == 200
+    assert config.rewards == TrainConfig(robot="infant-planar").weights()
+    assert config.resolved() == config
+    assert TrainConfig.from_dict(config.to_dict()) == config
+
+
+def test_a_runs_config_trains_again_with_flags_overriding(finished, tmp_path, capsys):
+    argv = ["train", "--config", str(finished / "config.json"), "--steps", "300"]
+    assert guidewalk.main([*argv, "--out", str(tmp_path), "--no-progress", "--json"]) == 0
+    again = json.loads((tmp_path / "config.json").read_text())
+    first = json.loads((finished / "config.json").read_text())
+    assert again.pop("steps") == 300 and first.pop("steps") == 1200
+    first.pop("withdraw_steps"), again.pop("withdraw_steps")  # resolved from each run's steps
+    assert again == first
+
+
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_every_robot_trains_or_is_refused_in_one_line(
+    robot, tmp_path, capsys, mimo_assets, monkeypatch
+):
+    monkeypatch.setenv("MIMO_ASSETS", str(mimo_assets))
+    argv = ["train", "--robot", robot, "--steps", "200", "--eval-every", "100"]
+    code = guidewalk.main([*argv, "--out", str(tmp_path / "run"), "--no-progress", "--json"])
+    if robot in PROFILES:
+        assert code == 0 and json.loads(capsys.readouterr().out)["step"] == 200
+    else:
+        err = capsys.readouterr().err
+        assert code == 2 and "no learning profile" in err and len(err.strip().splitlines()) == 1

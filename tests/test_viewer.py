@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 import guidewalk
-from rl.ddpg import DDPGConfig
-from rl.replay import pose_replay
-from rl.trainer import TrainConfig, train
-from rl.viewer import geom_shapes, write_html
+from rl.faces.replay import pose_replay
+from rl.faces.viewer import geom_shapes, write_html
+from rl.learning.ddpg import DDPGConfig
+from rl.learning.trainer import TrainConfig, train
 from robots.description import Geom
 from robots.registry import get_robot
 

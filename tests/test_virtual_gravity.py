@@ -10,7 +10,7 @@ from controllers.virtual_gravity import (
     VirtualGravityController,
     walk_distance_10s,
 )
-from rl.baselines import compass_baseline, normalised_action
+from rl.learning.baselines import compass_baseline, normalised_action
 from robots.compass import compass_params
 from toolbox.compass import CompassWalker
 from toolbox.hybrid import simulate

@@ -79,6 +79,14 @@ class OrthantReward:
         self.followed = 0
         self.transitions = 0
 
+    def state_dict(self) -> dict[str, int | None]:
+        prev = None if self._prev is None else int(self._prev)
+        return {"prev": prev, "followed": self.followed, "transitions": self.transitions}
+
+    def load_state_dict(self, state: dict[str, int | None]) -> None:
+        self._prev = state["prev"]
+        self.followed, self.transitions = state["followed"], state["transitions"]
+
     def reset(self, x0: ArrayLike) -> None:
         """Start an episode at state x0 (no reward for it: there is no previous state)."""
         self._prev = orthant_code(x0)

@@ -22,11 +22,14 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy import stats
 
-from rl.trainer import TrainConfig, evaluate_run, train
+from rl.learning.config import TrainConfig
+from rl.learning.evaluation import evaluate_run
+from rl.learning.run_dir import RunDir
+from rl.learning.trainer import train
+from rl.profiles import profile
 
 __all__ = [
     "MODELS",
-    "WALKING_THRESHOLD",
     "best_so_far",
     "confidence_interval",
     "plot_learning_curves",
@@ -45,10 +48,6 @@ MODELS: dict[str, dict[str, str]] = {
 }
 """The paper's models: Model_p+or is the guide model, the other three its controls."""
 
-WALKING_THRESHOLD = {"compass": 7.65}
-"""Unassisted distance in 10 s (m) that counts as walking; 3 m for robots not listed (the
-infant's target). The compass's is the virtual-gravity walker's (`guidewalk baseline compass`),
-which Model p+or should match."""
 
 TABLE_METRICS = (
     "distance_10s",
@@ -62,9 +61,9 @@ TABLE_METRICS = (
 )
 
 
-def _run_one(config: TrainConfig, out: str) -> dict[str, Any]:
+def _run_one(config: TrainConfig, out: str, overwrite: bool = False) -> dict[str, Any]:
     """One training run and its evaluation (module level, so that process pools can pickle it)."""
-    train(config, out, progress=False)
+    train(config, out, progress=False, overwrite=overwrite)
     return evaluate_run(out, episodes=1, seed=config.seed)
 
 
@@ -78,6 +77,7 @@ def run_experiment(
     address: str | None = None,
     threshold: float | None = None,
     progress: Callable[[str], None] | None = None,
+    overwrite: bool = False,
 ) -> dict[str, Any]:
     """Train every model with seeds 0..seeds-1 and summarise.
 
@@ -88,6 +88,9 @@ def run_experiment(
     backend
         "local": a process pool of `workers` (default: the machine's cores); "ray": Ray tasks on
         the cluster at `address` (None starts a local Ray instance).
+    overwrite
+        Replace runs that the folders already hold; without it, RunExistsError before any
+        training starts.
     """
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, got {seeds}")
@@ -100,16 +103,22 @@ def run_experiment(
         for model in models
         for seed in range(seeds)
     ]
-    results = _dispatch(jobs, backend, workers, address, progress)
+    if not overwrite:
+        for _, _, _, path in jobs:
+            RunDir.create(path)  # refuses a folder that holds a run, before anything trains
+    results = _dispatch(jobs, backend, workers, address, progress, overwrite)
     summary = summarise_experiment(out, models, seeds, base.robot, threshold, results)
     return summary
 
 
-def _dispatch(jobs, backend, workers, address, progress) -> dict[tuple[str, int], dict]:
+def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tuple[str, int], dict]:
     results: dict[tuple[str, int], dict] = {}
     if backend == "local":
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
-            futures = {pool.submit(_run_one, config, path): (m, s) for m, s, config, path in jobs}
+            futures = {
+                pool.submit(_run_one, config, path, overwrite): (m, s)
+                for m, s, config, path in jobs
+            }
             for future, key in futures.items():
                 results[key] = future.result()
                 if progress:
@@ -131,7 +140,7 @@ def _dispatch(jobs, backend, workers, address, progress) -> dict[tuple[str, int]
         else:
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
         task = ray.remote(_run_one)
-        refs = {task.remote(config, path): (m, s) for m, s, config, path in jobs}
+        refs = {task.remote(config, path, overwrite): (m, s) for m, s, config, path in jobs}
         for ref, key in refs.items():
             results[key] = ray.get(ref)
             if progress:
@@ -197,7 +206,7 @@ def summarise_experiment(
 ) -> dict[str, Any]:
     """The table (mean and 95 % CI over seeds), written as table.csv and table.md, and the
     learning-curve figure."""
-    threshold = WALKING_THRESHOLD.get(robot, 3.0) if threshold is None else threshold
+    threshold = profile(robot).walking_threshold if threshold is None else threshold
     table: dict[str, dict[str, Any]] = {}
     curves: Curves = {}
     best: Curves = {}

@@ -7,8 +7,12 @@ import math
 from pathlib import Path
 from typing import Any
 
-from rl.experiment import WALKING_THRESHOLD, plot_learning_curves, read_curve, walking_record
-from rl.trainer import BEST_POLICY, TrainConfig, evaluate_run, train
+from rl.learning.config import TrainConfig
+from rl.learning.evaluation import evaluate_run
+from rl.learning.experiment import plot_learning_curves, read_curve, walking_record
+from rl.learning.run_dir import RunDir
+from rl.learning.trainer import train
+from rl.profiles import profile
 from toolbox.demo import render_demo as render_analysis
 from toolbox.demo import run_demo as run_analysis
 
@@ -18,7 +22,7 @@ __all__ = ["render_demo", "run_demo"]
 def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = True) -> dict:
     """Analysis figures, a p+or training run in out/p+or, unassisted evaluations of its final
     policy and of its best (best_policy.pt: DDPG can lose a gait it found), and its learning
-    curve."""
+    curve. The demo's own run folder is replaced on every call."""
     out = Path(out)
     analysis = run_analysis(out)
     run = out / "p+or"
@@ -26,11 +30,13 @@ def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = Tr
         TrainConfig(robot="compass", reward="or", parent="tuned", steps=steps, seed=seed),
         run,
         progress=progress,
+        overwrite=True,
     )
     evaluation = evaluate_run(run, episodes=1, seed=seed)
-    has_best = (run / BEST_POLICY).exists()  # absent if every evaluation fell
+    has_best = RunDir(run).policy_path(best=True).exists()  # absent if every evaluation fell
     best = evaluate_run(run, episodes=1, seed=seed, best=True) if has_best else None
-    reached, _ = walking_record(run / "progress.csv", WALKING_THRESHOLD["compass"])
+    threshold = profile("compass").walking_threshold
+    reached, _ = walking_record(run / RunDir.PROGRESS, threshold)
     curve = plot_learning_curves(
         {"p+or": [read_curve(run / "progress.csv")]}, out / "learning_curve.png"
     )
@@ -45,7 +51,7 @@ def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = Tr
         "evaluation": evaluation,
         "best_evaluation": best,
         "steps_to_walk": reached,
-        "walking_threshold": WALKING_THRESHOLD["compass"],
+        "walking_threshold": threshold,
         "learning_curve": str(curve),
     }
 

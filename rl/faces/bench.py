@@ -6,7 +6,7 @@ random action (episodes reset as they end; the reset time is counted) and a phys
 twice, so that both runs see the same states and contacts (checked): the first, as it is, gives
 the env time; the second, with every MuJoCo step call timed, the physics time, so that the
 timer's own cost (about 0.3 us a call) is in neither. The environments split the substeps at
-mj_step's mj_step1/mj_step2 seam (`rl.walker_env`), so the physics is the time spent in mj_step,
+mj_step's mj_step1/mj_step2 seam (`rl.envs.walker`), so the physics is the time spent in mj_step,
 mj_step1 and mj_step2: the same work as `mj_step(nstep=frame_skip)`, bit for bit, but for one
 extra mj_step1 when the compass's pins swap at a heel strike or its contacts change, which
 counts as physics too. The issue's target is overhead <= 1.3.
@@ -90,7 +90,7 @@ def _run(env: gym.Env, actions: np.ndarray, seed: int) -> float:
     return time.perf_counter() - start
 
 
-if __name__ == "__main__":  # python -m rl.bench [ENV_ID ...]
+if __name__ == "__main__":  # python -m rl.faces.bench [ENV_ID ...]
     import sys
 
     import rl

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -133,6 +134,21 @@ class GaitPhase:
         self.state: State = (0.0, 0.0, 0.0, 0.0)
         self.values: list[float] = [0.0] * self._count
         self.touchdowns = 0
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "stance": self.stance,
+            "contacts": list(self.contacts),
+            "state": list(self.state),
+            "values": list(self.values),
+            "touchdowns": self.touchdowns,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.stance, self.touchdowns = int(state["stance"]), int(state["touchdowns"])
+        self.contacts = tuple(state["contacts"])
+        self.state = tuple(state["state"])
+        self.values = list(state["values"])
 
     def sensors(self, data: mujoco.MjData) -> NDArray[np.float64]:
         """The view of `data.sensordata` that `reset` and `update` read: take it once per

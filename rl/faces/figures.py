@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from rl.experiment import plot_learning_curves, read_curve
-from rl.replay import Replay, run_replay
+from rl.faces.replay import Replay, run_replay
+from rl.learning.experiment import plot_learning_curves, read_curve
 from toolbox.plots import plot_orthant_timeline, plot_phase_portrait
 
 __all__ = ["plot_assistance_schedule", "read_schedule", "write_run_figures"]

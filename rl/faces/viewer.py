@@ -22,7 +22,7 @@ import meshcat.transformations as tf
 import numpy as np
 from meshcat.animation import Animation
 
-from rl.replay import Replay
+from rl.faces.replay import Replay
 from robots.description import Geom
 
 __all__ = ["CAMERA_OFFSET", "WEIGHT_LENGTH", "draw_replay", "geom_shapes", "serve", "write_html"]

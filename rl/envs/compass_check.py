@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from rl.compass_env import CompassEnv
+from rl.envs.compass import CompassEnv
 from toolbox.compass import CompassWalker
 from toolbox.limit_cycle import LimitCycle
 
@@ -23,7 +23,7 @@ def passive_mujoco_walk(
 ) -> dict[str, Any]:
     """Start the unactuated MuJoCo compass at the analytic fixed point (just after heel strike)
     on the walker's slope and let it walk `steps` steps, or until it falls. `pin_stance_foot`
-    chooses the foot model (see `rl.compass_env.CompassEnv`).
+    chooses the foot model (see `rl.envs.compass.CompassEnv`).
 
     Returns the steps walked, their mean period (s: the time of the last heel strike over the
     number of steps, timed to the 0.01 s control step, so within 0.01 / steps), the analytic

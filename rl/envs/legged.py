@@ -6,47 +6,52 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from controllers.assistance import Assistance
-from rl.gait_phase import add_gait_sensors
-from rl.walker_env import WalkerEnv
+from rl.envs.gait_phase import add_gait_sensors
+from rl.envs.walker import WalkerEnv
+from rl.profiles import Legs, profile
 from robots.description import RobotDescription
 from robots.mjcf import mujoco_state
 from robots.registry import get_robot
 
-__all__ = ["LEGS", "BoltEnv", "InfantEnv", "InfantPlanarEnv", "LeggedEnv", "Legs", "MIMoEnv"]
+__all__ = ["ACTION_MODES", "BoltEnv", "InfantEnv", "InfantPlanarEnv", "LeggedEnv", "MIMoEnv"]
 
 
-@dataclass(frozen=True)
-class Legs:
-    """Where a robot's legs are, for the gait phase: per leg (left first, as the registry's
-    foot sites), the body whose origin is the hip point, and the bodies whose geoms are the
-    foot (or, as "geom:NAME", single geoms)."""
-
-    hip_bodies: tuple[str, str]
-    feet: tuple[tuple[str, ...], tuple[str, ...]]
+ACTION_MODES = ("torque", "position")
+"""How an action drives the joints: "torque", a normalised torque per joint; "position", a
+joint target about the standing posture held by a PD servo (`legged_mjcf`)."""
 
 
-LEGS: dict[str, Legs] = {
-    "infant-planar": Legs(("left_thigh", "right_thigh"), (("left_foot",), ("right_foot",))),
-    "infant": Legs(("left_thigh", "right_thigh"), (("left_foot",), ("right_foot",))),
-    "bolt": Legs(("FL_UPPER_LEG", "FR_UPPER_LEG"), (("geom:left_foot",), ("geom:right_foot",))),
-    "mimo": Legs(
-        ("left_upper_leg", "right_upper_leg"),
-        (("left_foot", "left_toes"), ("right_foot", "right_toes")),
-    ),
-}
-
-
-def legged_mjcf(description: RobotDescription, legs: Legs, timestep: float) -> tuple[str, tuple]:
+def legged_mjcf(
+    description: RobotDescription,
+    legs: Legs,
+    timestep: float,
+    action_mode: str = "torque",
+    saturation_angle: float = 0.3,
+) -> tuple[str, tuple]:
     """The robot's MJCF (from its description) with the gait sensors added, every geom named
-    (unnamed ones get "<body>_geom<i>"), and the foot geoms' names per leg."""
+    (unnamed ones get "<body>_geom<i>"), and the foot geoms' names per leg.
+
+    With `action_mode="position"` every torque motor becomes a MuJoCo position servo on its
+    joint: stiffness kp = torque limit / `saturation_angle` (the servo saturates at that
+    tracking error), critically damped for the joint's reflected inertia (MuJoCo's
+    `dampratio`, which the compiler turns into kv from the inertia at the model's reference
+    configuration; damping is integrated implicitly by implicitfast), force limited to the
+    joint's torque limit, control in joint angles (rad) over the joint's range."""
+    if action_mode not in ACTION_MODES:
+        raise ValueError(
+            f"action_mode must be one of {', '.join(ACTION_MODES)}, got {action_mode!r}"
+        )
+    if not (math.isfinite(saturation_angle) and saturation_angle > 0.0):
+        raise ValueError(f"saturation_angle must be positive, got {saturation_angle}")
     root = ET.fromstring(description.mjcf(timestep=timestep, integrator="implicitfast"))
+    if action_mode == "position":
+        _position_servos(root, description, saturation_angle)
     bodies = {b.get("name"): b for b in root.iter("body")}
     for name, body in bodies.items():
         for i, geom in enumerate(body.findall("geom")):
@@ -68,6 +73,26 @@ def legged_mjcf(description: RobotDescription, legs: Legs, timestep: float) -> t
     return ET.tostring(root, encoding="unicode"), tuple(feet)
 
 
+def _position_servos(root: ET.Element, description: RobotDescription, saturation: float) -> None:
+    joints = {j.name: j for j in description.joints}
+    actuator = root.find("actuator")
+    for index, motor in enumerate(list(actuator)):
+        joint = joints[motor.get("joint")]
+        low, high = joint.range if joint.range is not None else (-math.pi, math.pi)
+        limit = float(joint.torque_limit)
+        servo = ET.Element(
+            "position",
+            name=motor.get("name"),
+            joint=joint.name,
+            kp=repr(limit / saturation),
+            dampratio="1",
+            ctrlrange=f"{low!r} {high!r}",
+            forcerange=f"{-limit!r} {limit!r}",
+        )
+        actuator.remove(motor)
+        actuator.insert(index, servo)
+
+
 class LeggedEnv(WalkerEnv):
     r"""
     ## Description
@@ -78,23 +103,30 @@ class LeggedEnv(WalkerEnv):
     3D), `BoltEnv` (ODRI Bolt) and `MIMoEnv` (MIMo v1's legs, from $MIMO_ASSETS).
 
     ## Action Space
-    `Box(-1, 1, (nu,), float32)`: one normalised torque per actuated joint, in the description's
-    joint order (left leg first for the infants), times the joint's torque limit (N m).
+    `Box(-1, 1, (nu,), float32)`, one value per actuated joint in the description's joint order
+    (left leg first for the infants), by `action_mode`:
+    - `"torque"` (default): the joint's torque as a fraction of its limit (N m);
+    - `"position"`: the joint's target angle, q_stand + a * half the joint's range, clipped to
+      the range, held by a PD servo whose torque saturates at the joint's limit
+      (`legged_mjcf`: kp = limit / `saturation_angle`, critically damped). Servos make smooth,
+      unsaturated torques out of a policy's bang-bang outputs, as in most legged-robot RL.
 
     ## Observation Space
     `Box(-inf, inf, (n,), float32)`, in order: qpos without the base's horizontal position
     (x for a planar base, x and y for a free one; a free base's orientation is MuJoCo's
     quaternion w x y z), qvel (a free base: world linear, body angular velocity), the gait
-    phase (theta1, theta2, dtheta1, dtheta2) of `rl.gait_phase` (stance leg first), and the two
+    phase (theta1, theta2, dtheta1, dtheta2) of `rl.envs.gait_phase` (stance leg first), and the two
     feet's contact flags (1.0 when the ground pushes on the foot, left first).
 
     ## Rewards
-    As the compass's (`rl.reward_terms`): chosen by `rewards={name: weight}` among `or`, `for`,
-    `alive`, `fall`, `jerk`, `energy`, `distance` and `progress`; default Harnack et al.'s
-    weights. `or` reads the gait phase's (theta1, theta2, dtheta1, dtheta2), `for` the base's
-    x, `energy` the sum of absolute normalised torques, `distance` the stance foot's travel at
-    the last step, `progress` its travel in each step (the trainer's infant-planar presets pay
-    the distance so, `rl.trainer.DISTANCE_REWARD`).
+    As the compass's (`rl.envs.reward_terms`): chosen by `rewards={name: weight}` among `or`,
+    `for`, `alive`, `fall`, `jerk`, `energy`, `distance`, `progress`, `speed` and `step`;
+    default Harnack et al.'s weights; `reward_targets` sets the targets of `speed` and `step`
+    (`target_speed`, `speed_tolerance`, `target_step`). `or` reads the gait phase's (theta1,
+    theta2, dtheta1, dtheta2), `for` the base's x, `energy` the sum of absolute normalised
+    torques, `distance` the stance foot's travel at the last step, `progress` its travel in
+    each step, `speed` the base's forward speed against a target, `step` each step's length
+    against a target.
 
     ## Starting State
     The registry's standing configuration (the description's posture, base upright, feet on the
@@ -141,6 +173,9 @@ class LeggedEnv(WalkerEnv):
         width: int = 480,
         height: int = 480,
         description: RobotDescription | None = None,
+        action_mode: str = "torque",
+        saturation_angle: float = 0.3,
+        reward_targets: Mapping[str, float] | None = None,
     ) -> None:
         entry = get_robot(self.robot)
         self.description = description or entry.description()
@@ -154,7 +189,14 @@ class LeggedEnv(WalkerEnv):
             raise ValueError(f"max_tilt must lie in (0, pi] rad, got {max_tilt}")
         self.reset_noise_scale = float(reset_noise_scale)
         self.max_tilt = float(max_tilt)
-        xml, self.foot_geoms = legged_mjcf(self.description, LEGS[self.robot], physics_timestep)
+        xml, self.foot_geoms = legged_mjcf(
+            self.description,
+            profile(self.robot).legs,
+            physics_timestep,
+            action_mode,
+            saturation_angle,
+        )
+        self.action_mode = action_mode
         self.assisted_body = entry.pelvis
         root = self.description.bodies[0].joints
         self._free = any(j.kind == "free" for j in root)
@@ -180,13 +222,13 @@ class LeggedEnv(WalkerEnv):
             width=width,
             height=height,
             camera={"trackbodyid": 1, "distance": 1.5, "elevation": -10.0, "azimuth": 90.0},
+            reward_targets=reward_targets,
         )
         height_index = 2 if self._free else 1
         self._stand_height = float(self._stand_qpos[height_index])
         self.fall_height = float(fall_height) * self._stand_height
         self._cos_tilt = math.cos(self.max_tilt)
-
-    _VIEWS = (*WalkerEnv._VIEWS, "_observed_qpos", "_qvel", "_pelvis_height", "_pelvis_up")
+        self._servo = self._servo_map() if action_mode == "position" else None
 
     def _bind_views(self) -> None:
         super()._bind_views()
@@ -197,9 +239,33 @@ class LeggedEnv(WalkerEnv):
         self._pelvis_up = data.xmat[pelvis, 8:]  # z of the pelvis's z axis
 
     # Physics -------------------------------------------------------------------------------
+    def _servo_map(self) -> tuple[NDArray[np.float64], ...]:
+        """Per actuator: standing angle, half range, range bounds, qpos and qvel address, kp,
+        kv and torque limit (for the servo's torque at the step's start, the effort)."""
+        model = self.model
+        joints = model.actuator_trnid[:, 0]
+        low, high = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+        return (
+            self._stand_qpos[model.jnt_qposadr[joints]],
+            (high - low) / 2.0,
+            low.copy(),
+            high.copy(),
+            model.jnt_qposadr[joints].copy(),
+            model.jnt_dofadr[joints].copy(),
+            model.actuator_gainprm[:, 0].copy(),
+            -model.actuator_biasprm[:, 2],
+            model.actuator_forcerange[:, 1].copy(),
+        )
+
     def _apply_action(self, action: list[float]) -> float:
-        self._ctrl[:] = action
-        return sum(map(abs, action))
+        if self._servo is None:
+            self._ctrl[:] = action
+            return sum(map(abs, action))
+        stand, half, low, high, qadr, vadr, kp, kv, limit = self._servo
+        target = np.clip(stand + half * np.asarray(action), low, high)
+        self._ctrl[:] = target
+        torque = kp * (target - self._qpos[qadr]) - kv * self._qvel[vadr]
+        return float(np.minimum(np.abs(torque) / limit, 1.0).sum())
 
     def _fallen(self) -> bool:
         return bool(

@@ -14,8 +14,8 @@ import imageio.v2 as imageio
 import mujoco
 import numpy as np
 
-from rl.replay import Replay
-from rl.viewer import CAMERA_OFFSET
+from rl.faces.replay import Replay
+from rl.faces.viewer import CAMERA_OFFSET
 
 __all__ = ["frame_count", "render_frames", "write_video"]
 

@@ -15,7 +15,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from rl.evaluation import Policy
+from rl.learning.evaluation import Policy
 from robots.description import RobotDescription
 from robots.mjcf import mujoco_model, mujoco_state
 from robots.registry import ROBOTS, get_robot
@@ -144,9 +144,11 @@ def run_replay(
 ) -> Replay:
     """A rollout of a training run's final policy: unassisted (as `guidewalk evaluate`), or
     helped by the run's parent system at strength `assistance` = (balance, propulsion)."""
-    from rl.trainer import env_description, load_policy, make_env, parent_system
+    from rl.learning.config import env_description, make_env
+    from rl.learning.run_dir import RunDir
+    from rl.learning.trainer import parent_system
 
-    agent, config = load_policy(run_dir)
+    agent, config = RunDir(run_dir).load_policy()
     env = make_env(config)
     if assistance is not None:
         if config.parent == "none":

@@ -11,10 +11,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.assistance import Assistance
-from controllers.virtual_gravity import HARNACK_START, HARNACK_TORQUE_RANGE
-from rl.gait_phase import add_gait_sensors
-from rl.walker_env import WalkerEnv
-from robots.compass import CompassParams, compass_description, compass_params
+from rl.envs.gait_phase import add_gait_sensors
+from rl.envs.walker import WalkerEnv
+from robots.compass import (
+    HARNACK_START,
+    HARNACK_TORQUE_RANGE,
+    CompassParams,
+    compass_description,
+    compass_params,
+)
 
 __all__ = ["HARNACK_START", "CompassEnv", "compass_mjcf"]
 
@@ -90,7 +95,7 @@ class CompassEnv(WalkerEnv):
       it touched), so that the pin's constraint makes the plastic heel strike with the trailing
       foot free, as the toolbox's impact map does. Passively on the goswami slope of 0.0525 rad
       this walks the analytic limit cycle with the step period to 0.01 % and the step length to
-      0.1 % (`rl.compass_check.passive_mujoco_walk`); under constant torques the first step
+      0.1 % (`rl.envs.compass_check.passive_mujoco_walk`); under constant torques the first step
       follows the analytic one to about 0.01 rad/s, and Asano's virtual-gravity controller
       (`controllers.virtual_gravity`) walks 7.65 m in 13 steps in 10 s, as in the analytic
       model.
@@ -121,7 +126,7 @@ class CompassEnv(WalkerEnv):
 
     ## Rewards
     Chosen by `rewards={name: weight}` among `or`, `for`, `alive`, `fall`, `jerk`, `energy`,
-    `distance` and `progress` (see `rl.reward_terms`; penalties are negative terms, so weights
+    `distance` and `progress` (see `rl.envs.reward_terms`; penalties are negative terms, so weights
     are positive).
     The default is Harnack et al.'s: 0.01 r_or - 0.001 |a_t - a_(t-1)|^2 - 10 [fall]
     + 1 [final stance-foot distance, at the last step]. `info["reward_<name>"]` holds each
@@ -234,7 +239,7 @@ class CompassEnv(WalkerEnv):
         """Time (s) over which a swing foot approaching the ground may land: two control
         steps."""
 
-    _VIEWS = (*WalkerEnv._VIEWS, "_site_xpos")
+    _EPISODE_FIELDS = (*WalkerEnv._EPISODE_FIELDS, "_armed", "_struck", "_landing")
 
     def _bind_views(self) -> None:
         super()._bind_views()

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 import rl  # noqa: F401  (registers the environments)
-from rl.ddpg import DDPG, DDPGConfig
+from rl.learning.ddpg import DDPG, DDPGConfig
 
 __all__ = ["benchmark_training", "matmul_flop_rate", "update_flops"]
 

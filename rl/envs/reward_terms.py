@@ -16,9 +16,18 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | travel (m) since the start; 0 on every other step                                |
 | `progress` | the stance foot's forward travel (m) in this step, the jump to the new stance    |
 |            | foot at a touchdown included: over an episode these add up to `distance`          |
+| `speed`    | exp(-((v - v*) / sigma)^2) of the hip's forward speed v over the step: 1 at the  |
+|            | target speed v*, about 0.02 at 2 sigma from it                                   |
+| `step`     | at a touchdown, min(s, s*) / s* - 1/2 of the step length s (the stance foot's    |
+|            | jump, m) against the target s*, floored at -1; 0 on every other step              |
 
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
+
+`speed` and `step` shape *how* the robot walks: at a fixed speed v*, paying each step
+min(s, s*) / s* - 1/2 is largest for steps of s* (shorter ones earn less per step, longer ones
+need fewer steps), so the cadence comes out as v* / s*; a backward step costs. Their targets are
+the environment's `target_speed`, `speed_tolerance` and `target_step`.
 
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
@@ -28,6 +37,7 @@ in the observation.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -35,7 +45,18 @@ from toolbox.rewards import OrthantReward, forward_reward
 
 __all__ = ["HARNACK_WEIGHTS", "TERMS", "RewardTerms", "check_weights"]
 
-TERMS: tuple[str, ...] = ("or", "for", "alive", "fall", "jerk", "energy", "distance", "progress")
+TERMS: tuple[str, ...] = (
+    "or",
+    "for",
+    "alive",
+    "fall",
+    "jerk",
+    "energy",
+    "distance",
+    "progress",
+    "speed",
+    "step",
+)
 HARNACK_WEIGHTS: dict[str, float] = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
 
 
@@ -60,9 +81,43 @@ class RewardTerms:
     """All terms of one environment, step by step: `__call__` returns the step's reward and
     writes `reward_<name>` (the weighted contribution) of every term into the step's info."""
 
-    __slots__ = ("_orthant", "_prev_action", "_prev_hip_x", "_prev_travel", "_w", "keys", "weights")
+    __slots__ = (
+        "_orthant",
+        "_prev_action",
+        "_prev_hip_x",
+        "_prev_travel",
+        "_w",
+        "dt",
+        "keys",
+        "speed_tolerance",
+        "target_speed",
+        "target_step",
+        "weights",
+    )
 
-    def __init__(self, weights: Mapping[str, float] | None, automaton: str = "harnack") -> None:
+    def __init__(
+        self,
+        weights: Mapping[str, float] | None,
+        automaton: str = "harnack",
+        *,
+        dt: float = 0.01,
+        target_speed: float = 0.5,
+        speed_tolerance: float = 0.25,
+        target_step: float = 0.2,
+    ) -> None:
+        for label, value in (
+            ("dt", dt),
+            ("speed_tolerance", speed_tolerance),
+            ("target_step", target_step),
+        ):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{label} must be positive and finite, got {value}")
+        if not math.isfinite(target_speed):
+            raise ValueError(f"target_speed must be finite, got {target_speed}")
+        self.dt = float(dt)
+        self.target_speed = float(target_speed)
+        self.speed_tolerance = float(speed_tolerance)
+        self.target_step = float(target_step)
         self.weights = check_weights(weights)
         self._orthant = OrthantReward(automaton)
         self.keys = tuple(f"reward_{name}" for name in TERMS)
@@ -80,6 +135,20 @@ class RewardTerms:
         """The episode's cycle adherence so far (`toolbox.rewards.cycle_adherence` of its
         states), counted by the orthant term whatever its weight."""
         return self._orthant.adherence
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "prev_action": self._prev_action,
+            "prev_hip_x": self._prev_hip_x,
+            "prev_travel": self._prev_travel,
+            "orthant": self._orthant.state_dict(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        prev = state["prev_action"]
+        self._prev_action = None if prev is None else list(prev)
+        self._prev_hip_x, self._prev_travel = state["prev_hip_x"], state["prev_travel"]
+        self._orthant.load_state_dict(state["orthant"])
 
     def reset(self, state: tuple[float, float, float, float], hip_x: float) -> None:
         self._orthant.reset(state)
@@ -101,13 +170,15 @@ class RewardTerms:
         """One step: `action` the clipped normalised action, `effort` the sum of absolute
         normalised torques, `travel` the stance foot's forward travel since the start, `ended`
         whether this is the episode's last step; the terms go into `info` (one dict per step,
-        not a second one to merge)."""
+        not a second one to merge; `info["touchdown"]` is read for the step term)."""
         prev = self._prev_action
         jerk = 0.0
         if prev is not None:
             for a, b in zip(action, prev, strict=True):
                 jerk += (a - b) * (a - b)
-        w_or, w_for, w_alive, w_fall, w_jerk, w_energy, w_distance, w_progress = self._w
+        w_or, w_for, w_alive, w_fall, w_jerk, w_energy, w_distance, w_progress, w_speed, w_step = (
+            self._w
+        )
         r_or = w_or * self._orthant(state)
         r_for = w_for * forward_reward(hip_x, self._prev_hip_x)
         r_alive = 0.0 if fell else w_alive
@@ -115,7 +186,18 @@ class RewardTerms:
         r_jerk = -w_jerk * jerk
         r_energy = -w_energy * effort
         r_distance = w_distance * travel if ended else 0.0
-        r_progress = w_progress * (travel - self._prev_travel)
+        advance = travel - self._prev_travel
+        r_progress = w_progress * advance
+        r_speed = 0.0
+        if w_speed:
+            error = (
+                (hip_x - self._prev_hip_x) / self.dt - self.target_speed
+            ) / self.speed_tolerance
+            r_speed = w_speed * math.exp(-error * error)
+        r_step = 0.0
+        if w_step and info["touchdown"]:
+            s_target = self.target_step
+            r_step = w_step * max(-1.0, min(advance, s_target) / s_target - 0.5)
         self._prev_action = action
         self._prev_hip_x = hip_x
         self._prev_travel = travel
@@ -127,4 +209,17 @@ class RewardTerms:
         info["reward_energy"] = r_energy
         info["reward_distance"] = r_distance
         info["reward_progress"] = r_progress
-        return r_or + r_for + r_alive + r_fall + r_jerk + r_energy + r_distance + r_progress
+        info["reward_speed"] = r_speed
+        info["reward_step"] = r_step
+        return (
+            r_or
+            + r_for
+            + r_alive
+            + r_fall
+            + r_jerk
+            + r_energy
+            + r_distance
+            + r_progress
+            + r_speed
+            + r_step
+        )

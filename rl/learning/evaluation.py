@@ -9,14 +9,18 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from controllers.parent import body_properties
+from rl.learning.config import env_description, make_env
+from rl.learning.run_dir import RunDir
 from toolbox.gait_metrics import Touchdown, cost_of_transport, step_metrics
 
-__all__ = ["Policy", "Rollout", "evaluate_policy", "rollout", "summarise"]
+__all__ = ["Policy", "Rollout", "evaluate_policy", "evaluate_run", "rollout", "summarise"]
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """Observation -> action in [-1, 1] (deterministic for evaluation)."""
@@ -97,3 +101,30 @@ def summarise(rollouts: Sequence[Rollout], mass: float, gravity: float = 9.81) -
             else float("nan")
         )
     return summary
+
+
+def evaluate_run(
+    out: str | Path, episodes: int = 3, seed: int = 0, best: bool = False
+) -> dict[str, Any]:
+    """Unassisted deterministic rollouts of a run's final (or best) policy: gait metrics
+    (means over the episodes) and each episode's distance and fall."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    agent, config = RunDir(out).load_policy(best=best)
+    env = make_env(config)
+    try:
+        rollouts = evaluate_policy(env, lambda obs: agent.predict(obs)[0], episodes, seed)
+        mass = body_properties(config.robot, env_description(env)).mass
+    finally:
+        env.close()
+    return {
+        "run": str(out),
+        "robot": config.robot,
+        "reward": config.reward,
+        "parent": config.parent,
+        "policy": RunDir(out).policy_path(best).name,
+        **summarise(rollouts, mass),
+        # the means hide a policy that walks 15 m from one start and stands from the next
+        "episode_distances": [r.distance for r in rollouts],
+        "episode_falls": [r.fell for r in rollouts],
+    }

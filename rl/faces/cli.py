@@ -8,11 +8,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from rl.ddpg import DDPGConfig
+    from rl.learning.config import TrainConfig
+    from rl.learning.ddpg import DDPGConfig
 
 __all__ = ["register"]
-
-BENCH_ROBOTS = ("compass", "infant-planar", "infant", "bolt", "mimo")
 
 
 def register(
@@ -20,6 +19,8 @@ def register(
     common: argparse.ArgumentParser,
     parsers: dict[str, argparse.ArgumentParser],
 ) -> None:
+    robots = parsers["robots"]
+    robots.set_defaults(run=_with_env_ids(robots.get_default("run")))
     compass = parsers["analyze compass"]
     compass.add_argument(
         "--mujoco",
@@ -48,7 +49,7 @@ def register(
         parents=[common],
         help="env steps/s with random actions against the physics alone, and their ratio",
     )
-    env.add_argument("--robot", default="infant-planar", choices=BENCH_ROBOTS)
+    env.add_argument("--robot", default="infant-planar", choices=_bench_robots())
     env.add_argument("--steps", type=int, default=20_000, help="env steps per run")
     env.add_argument(
         "--repeats", type=int, default=5, help="runs of each kind; the fastest of each counts"
@@ -61,27 +62,36 @@ def register(
         help="train DDPG with the parent system and an assistance schedule",
         description="Train DDPG on a robot's walking environment. The learning curve (unassisted "
         "evaluations) goes to DIR/progress.csv and DIR/tensorboard, checkpoints to "
-        "DIR/checkpoint.pkl, the final policy to DIR/policy.pt.",
+        "DIR/checkpoint.pt, the final policy to DIR/policy.pt, the resolved configuration to "
+        "DIR/config.json. Options left out take --config's values, else the defaults shown.",
     )
-    train.add_argument("--robot", default="compass", help="robot name (see `guidewalk robots`)")
-    train.add_argument("--reward", default="or", help="reward preset: or, for, or+for")
-    train.add_argument("--automaton", default="harnack", help="automaton of the orthant reward")
     train.add_argument(
+        "--config",
+        type=Path,
+        help="a run's config.json to train again (the options given override its fields)",
+    )
+    _option(train, "--robot", "compass", help="robot name (see `guidewalk robots`)")
+    _option(train, "--reward", "or", help="reward preset: or, for, or+for")
+    _option(train, "--automaton", "harnack", help="automaton of the orthant reward")
+    _option(
+        train,
         "--parent",
-        default="tuned",
+        "tuned",
         choices=("tuned", "none"),
         help="tuned: the parent system's PD help; none: no help",
     )
-    train.add_argument(
+    _option(
+        train,
         "--schedule",
-        default="curriculum",
+        "curriculum",
         choices=("curriculum", "linear", "exponential", "constant"),
         help="how the parent's help is withdrawn (default: the learner-centred curriculum)",
     )
-    train.add_argument(
+    _option(
+        train,
         "--x0",
+        (1.0, 1.0),
         type=_pair,
-        default=(1.0, 1.0),
         metavar="BALANCE,PROPULSION",
         help="initial help, as multiples of the tuned gains (default: 1,1)",
     )
@@ -89,26 +99,33 @@ def register(
         "--schedule-param",
         action="append",
         type=_param,
-        default=[],
         metavar="NAME=VALUE",
         help="a schedule argument, e.g. half_life=20000 or retain_threshold=0.7 (repeatable)",
     )
-    train.add_argument(
+    _option(
+        train,
         "--refill",
+        None,
         type=int,
         help="once the help is gone, empty the replay buffer and update again after this many "
-        "transitions; 0 keeps the buffer (default: the robot's, rl.trainer.REFILL)",
+        "transitions; 0 keeps the buffer (default: the robot's profile, rl.profiles)",
     )
-    train.add_argument("--steps", type=int, default=100_000, help="environment steps")
-    train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--eval-every", type=int, default=5_000)
-    train.add_argument("--checkpoint-every", type=int, default=20_000)
+    _option(train, "--steps", 100_000, type=int, help="environment steps")
+    _option(train, "--seed", 0, type=int)
+    _option(train, "--eval-every", 5_000, type=int)
+    _option(train, "--checkpoint-every", 20_000, type=int)
     _add_learner_options(train)
     train.add_argument("--out", type=Path, required=True, help="run folder")
-    train.add_argument(
+    runs = train.add_mutually_exclusive_group()
+    runs.add_argument(
         "--resume",
         action="store_true",
         help="continue the run in --out from its checkpoint to --steps",
+    )
+    runs.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run that --out holds (without it, train refuses such a folder)",
     )
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(run=_train)
@@ -155,6 +172,9 @@ def register(
     experiment.add_argument("--workers", type=int, help="local processes (default: cores)")
     experiment.add_argument("--address", help="Ray cluster address (default: a local instance)")
     experiment.add_argument("--out", type=Path, required=True)
+    experiment.add_argument(
+        "--overwrite", action="store_true", help="replace the runs that --out already holds"
+    )
     experiment.set_defaults(run=_experiment, render=_render_experiment)
 
     bench_train = kinds.add_parser(
@@ -234,7 +254,7 @@ def _with_mujoco(run):
     def run_with_mujoco(args: argparse.Namespace) -> dict[str, Any]:
         result = run(args)
         if args.mujoco:
-            from rl.compass_check import passive_mujoco_walk
+            from rl.envs.compass_check import passive_mujoco_walk
 
             result["mujoco"] = passive_mujoco_walk(*args.analysed)
         return result
@@ -261,16 +281,38 @@ def _render_with_mujoco(render):
 
 
 def _baseline_compass(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.baselines import compass_baseline
+    from rl.learning.baselines import compass_baseline
 
     return compass_baseline(virtual_slope=args.virtual_slope)
 
 
-def _bench_env(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.bench import benchmark
-    from robots.registry import get_robot
+def _bench_robots() -> tuple[str, ...]:
+    from rl.profiles import PROFILES
 
-    env_id = get_robot(args.robot).env_id
+    return tuple(name for name, p in PROFILES.items() if p.bench)
+
+
+def _with_env_ids(run):
+    """`guidewalk robots` with each robot's environment id from its profile (None: not
+    trainable)."""
+
+    def run_with_env_ids(args: argparse.Namespace) -> dict[str, Any]:
+        from rl.profiles import PROFILES
+
+        result = run(args)
+        for robot in result["robots"]:
+            p = PROFILES.get(robot["name"])
+            robot["env_id"] = p.env_id if p else None
+        return result
+
+    return run_with_env_ids
+
+
+def _bench_env(args: argparse.Namespace) -> dict[str, Any]:
+    from rl.faces.bench import benchmark
+    from rl.profiles import profile
+
+    env_id = profile(args.robot).env_id
     return {
         "robot": args.robot,
         "env_id": env_id,
@@ -278,27 +320,73 @@ def _bench_env(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _train(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.trainer import TrainConfig, train
+_TRAIN_FIELDS = (
+    "robot",
+    "reward",
+    "distance_reward",
+    "automaton",
+    "parent",
+    "schedule",
+    "withdraw_steps",
+    "refill",
+    "x0",
+    "steps",
+    "seed",
+    "eval_every",
+    "checkpoint_every",
+)
+"""`train` options that set the TrainConfig field of their name."""
 
-    config = TrainConfig(
-        robot=args.robot,
-        reward=args.reward,
-        distance_reward=args.distance_reward,
-        automaton=args.automaton,
-        parent=args.parent,
-        schedule=args.schedule,
-        schedule_params=dict(args.schedule_param),
-        withdraw_steps=args.withdraw_steps,
-        refill=args.refill,
-        x0=args.x0,
-        steps=args.steps,
-        seed=args.seed,
-        eval_every=args.eval_every,
-        checkpoint_every=args.checkpoint_every,
-        ddpg=_ddpg(args),
+
+def _option(parser: argparse.ArgumentParser, flag: str, default: Any, **kwargs: Any) -> None:
+    """An option whose default shows in --help but is applied only when neither the user nor
+    --config gives a value (argparse's default is None, so a given option is told apart)."""
+    shown = (
+        "" if default is None or "default" in kwargs.get("help", "") else f" (default: {default})"
     )
-    last = train(config, args.out, resume=args.resume, progress=not args.no_progress)
+    kwargs["help"] = kwargs.get("help", "") + shown
+    parser.add_argument(flag, default=None, **kwargs)
+    _DEFAULTS[flag.lstrip("-").replace("-", "_")] = default
+
+
+_DEFAULTS: dict[str, Any] = {}
+
+
+def _train_config(args: argparse.Namespace) -> TrainConfig:
+    """The run `train` was asked for: --config's fields (or TrainConfig's defaults), then the
+    defaults of the options, then the options given."""
+    import json
+
+    from rl.learning.config import TrainConfig
+
+    given = {name: getattr(args, name) for name in _TRAIN_FIELDS if getattr(args, name) is not None}
+    if args.schedule_param is not None:
+        given["schedule_params"] = dict(args.schedule_param)
+    if args.net is not None or args.td3:
+        given["ddpg"] = _ddpg(args)
+    if args.config is None:
+        defaults = {k: v for k, v in _DEFAULTS.items() if k in _TRAIN_FIELDS and v is not None}
+        return TrainConfig(**{**defaults, "ddpg": _ddpg(args), **given})
+    try:
+        data = json.loads(args.config.read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(f"--config {args.config}: no such file") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"--config {args.config} is not JSON: {exc}") from None
+    return TrainConfig.from_dict(data).updated(given)
+
+
+def _train(args: argparse.Namespace) -> dict[str, Any]:
+    from rl.learning.trainer import train
+
+    config = _train_config(args)
+    last = train(
+        config,
+        args.out,
+        resume=args.resume,
+        progress=not args.no_progress,
+        overwrite=args.overwrite,
+    )
     return {"out": str(args.out), **last}
 
 
@@ -314,9 +402,9 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         "--distance-reward",
         choices=("final", "progress"),
         help="pay the distance walked at the episode's end (Harnack) or step by step as it "
-        "accrues (default: the robot's, rl.trainer.DISTANCE_REWARD)",
+        "accrues (default: the robot's profile, rl.profiles)",
     )
-    parser.add_argument("--net", default="64,64", help="hidden layer widths, e.g. 400,300")
+    parser.add_argument("--net", help="hidden layer widths, e.g. 400,300 (default: 64,64)")
     parser.add_argument(
         "--td3",
         action="store_true",
@@ -326,9 +414,9 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
 
 def _ddpg(args: argparse.Namespace) -> DDPGConfig:
     """The learner of `train` and `experiment`: DDPG, or with --td3 TD3's refinements."""
-    from rl.ddpg import DDPGConfig
+    from rl.learning.ddpg import DDPGConfig
 
-    hidden = _widths(args.net)
+    hidden = _widths(args.net or "64,64")
     return DDPGConfig.td3(hidden=hidden) if args.td3 else DDPGConfig(hidden=hidden)
 
 
@@ -355,7 +443,7 @@ def _param(text: str) -> tuple[str, Any]:
 
 
 def _evaluate(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.trainer import evaluate_run
+    from rl.learning.evaluation import evaluate_run
 
     return evaluate_run(args.run_dir, episodes=args.episodes, seed=args.seed, best=args.best)
 
@@ -363,8 +451,8 @@ def _evaluate(args: argparse.Namespace) -> dict[str, Any]:
 def _experiment(args: argparse.Namespace) -> dict[str, Any]:
     import sys
 
-    from rl.experiment import run_experiment
-    from rl.trainer import TrainConfig
+    from rl.learning.config import TrainConfig
+    from rl.learning.experiment import run_experiment
 
     base = TrainConfig(
         robot=args.robot,
@@ -385,6 +473,7 @@ def _experiment(args: argparse.Namespace) -> dict[str, Any]:
         address=args.address,
         threshold=args.threshold,
         progress=lambda message: print(message, file=sys.stderr),
+        overwrite=args.overwrite,
     )
 
 
@@ -394,25 +483,25 @@ def _render_experiment(result: dict[str, Any]) -> str:
 
 
 def _bench_train(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.bench_train import benchmark_training
-    from robots.registry import get_robot
+    from rl.faces.bench_train import benchmark_training
+    from rl.profiles import profile
 
     return {
         "robot": args.robot,
         **benchmark_training(
-            get_robot(args.robot).env_id, hidden=_widths(args.net), steps=args.steps
+            profile(args.robot).env_id, hidden=_widths(args.net), steps=args.steps
         ),
     }
 
 
 def _demo(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.demo import run_demo
+    from rl.faces.demo import run_demo
 
     return run_demo(args.out, steps=args.steps, seed=args.seed)
 
 
 def _render_demo(result: dict[str, Any]) -> str:
-    from rl.demo import render_demo
+    from rl.faces.demo import render_demo
 
     return render_demo(result)
 
@@ -426,17 +515,17 @@ def _view(args: argparse.Namespace) -> dict[str, Any]:
         "assisted": replay.forces is not None,
     }
     if args.html:
-        from rl.viewer import write_html
+        from rl.faces.viewer import write_html
 
         result["html"] = str(write_html(replay, args.html))
     if args.video:
-        from rl.video import frame_count, write_video
+        from rl.faces.video import frame_count, write_video
 
         width, height = _size(args.size)
         result["video"] = str(write_video(replay, args.video, args.fps, width, height))
         result["video_frames"] = frame_count(replay, args.fps)
     if not (args.html or args.video):
-        from rl.viewer import serve
+        from rl.faces.viewer import serve
 
         result["url"] = serve(replay, wait=not args.no_wait)
     return result
@@ -447,10 +536,10 @@ def _replay(args: argparse.Namespace):
     if (args.run_dir is None) == (args.robot is None):
         raise ValueError("view takes either a run folder or --robot NAME")
     if args.robot is None:
-        from rl.replay import run_replay
+        from rl.faces.replay import run_replay
 
         return run_replay(args.run_dir, args.seed, args.assistance), str(args.run_dir)
-    from rl.replay import load_trajectory, pose_replay
+    from rl.faces.replay import load_trajectory, pose_replay
     from robots.registry import get_robot
 
     robot = get_robot(args.robot)
@@ -483,6 +572,6 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _figures(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.run_figures import write_run_figures
+    from rl.faces.figures import write_run_figures
 
     return write_run_figures(args.run_dir, args.out, seed=args.seed)

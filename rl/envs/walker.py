@@ -10,8 +10,8 @@ before the physics (`_before_physics`), the physics itself (`_simulate`) and who
 heel strike (`_touchdown`).
 
 A step is: check and clip the action, write the torques, apply the assistance's wrench (held
-over the step), run `frame_skip` physics substeps, update the gait phase (`rl.gait_phase`), then
-the rewards (`rl.reward_terms`) and the episode's end.
+over the step), run `frame_skip` physics substeps, update the gait phase
+(`rl.envs.gait_phase`), then the rewards (`rl.envs.reward_terms`) and the episode's end.
 
 The physics is split at MuJoCo's mj_step1/mj_step2 seam (`_advance`): between control steps
 `data` holds mj_step1's results for the current state (kinematics, contacts, constraints,
@@ -44,8 +44,8 @@ from gymnasium.spaces import Box
 from numpy.typing import NDArray
 
 from controllers.assistance import Assistance, BodyState
-from rl.gait_phase import GaitPhase
-from rl.reward_terms import RewardTerms
+from rl.envs.gait_phase import GaitPhase
+from rl.envs.reward_terms import RewardTerms
 
 __all__ = ["WalkerEnv", "model_file"]
 
@@ -69,6 +69,11 @@ def model_file(xml: str, name: str) -> str:
             stream.write(xml)
         os.replace(partial, path)
     return str(path)
+
+
+def _python(value: Any) -> Any:
+    """A numpy scalar as the Python number it holds (checkpoints hold plain data only)."""
+    return value.item() if isinstance(value, np.generic) else value
 
 
 class WalkerEnv(MujocoEnv):
@@ -96,6 +101,7 @@ class WalkerEnv(MujocoEnv):
         width: int,
         height: int,
         camera: dict[str, Any] | None = None,
+        reward_targets: Mapping[str, float] | None = None,
     ) -> None:
         for label, value in (
             ("physics_timestep", physics_timestep),
@@ -111,7 +117,9 @@ class WalkerEnv(MujocoEnv):
                 f"{physics_timestep}"
             )
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / control_step)}
-        self._rewards = RewardTerms(rewards, automaton)
+        self._rewards = RewardTerms(
+            rewards, automaton, dt=control_step, **dict(reward_targets or {})
+        )
         if assistance is not None and not callable(getattr(assistance, "wrench", None)):
             raise TypeError("assistance must have a wrench(state) method (controllers.assistance)")
         self._assistance = assistance
@@ -138,31 +146,61 @@ class WalkerEnv(MujocoEnv):
         self._steps = 0
         self._start_x = 0.0
 
-    # Views and pickling --------------------------------------------------------------------
-    _VIEWS: ClassVar[tuple[str, ...]] = ("_warnings", "_ctrl", "_qpos", "_gait_sensors")
-    """Attributes that view into `data` (set by `_bind_views`): pickle would copy them, so
-    `__getstate__` drops them and `__setstate__` binds them again."""
-
+    # Views ----------------------------------------------------------------------------------
     def _bind_views(self) -> None:
         """Keep views into `data` that every step reads: a `data.<field>` access makes a new
-        numpy array each time. Subclasses extend it and `_VIEWS`."""
+        numpy array each time. Subclasses extend it."""
         data = self.data
         self._warnings = [data.warning[w] for w in _UNSTABLE]
         self._ctrl = data.ctrl
         self._qpos = data.qpos
         self._gait_sensors = self.gait.sensors(data)
 
-    def __getstate__(self) -> dict[str, Any]:
-        """Everything but the views into MjData: a trainer checkpoints the environment
-        mid-episode."""
-        state = self.__dict__.copy()
-        for name in self._VIEWS:
-            del state[name]
-        return state
+    # Episode state, for checkpoints ----------------------------------------------------------
+    _EPISODE_FIELDS: ClassVar[tuple[str, ...]] = ("_steps", "_start_x")
+    """Plain attributes that change within an episode; subclasses extend it."""
+    _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+    """MuJoCo's full physics plus the user inputs (ctrl, applied forces, equality activity)."""
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self._bind_views()
+    def episode_state(self) -> dict[str, Any]:
+        """The episode mid-way as plain data (lists of floats hold float64 exactly): MuJoCo's
+        state (`mj_getState`), the model fields an environment may switch during an episode
+        (equality anchors, contact types), the generator, the gait phase, the reward terms, the
+        assistance's memory."""
+        model, data = self.model, self.data
+        physics = np.empty(mujoco.mj_stateSize(model, self._STATE_SPEC))
+        mujoco.mj_getState(model, data, physics, self._STATE_SPEC)
+        assistance = getattr(self._assistance, "state_dict", None)
+        return {
+            "physics": physics.tolist(),
+            "eq_data": model.eq_data.tolist(),
+            "geom_contype": model.geom_contype.tolist(),
+            "fields": {name: _python(getattr(self, name)) for name in self._EPISODE_FIELDS},
+            "np_random": self.np_random.bit_generator.state,
+            "gait": self.gait.state_dict(),
+            "rewards": self._rewards.state_dict(),
+            "assistance": assistance() if callable(assistance) else None,
+        }
+
+    def restore_episode_state(self, state: dict[str, Any]) -> None:
+        """Continue the episode of `episode_state()`: the next step is the one that would have
+        followed (bit for bit, as the state is MuJoCo's own and mj_step1 is rerun)."""
+        model, data = self.model, self.data
+        physics = np.array(state["physics"], dtype=np.float64)
+        if physics.shape != (mujoco.mj_stateSize(model, self._STATE_SPEC),):
+            raise ValueError(f"the state has {physics.size} values; this model's has another size")
+        mujoco.mj_setState(model, data, physics, self._STATE_SPEC)
+        model.eq_data[:] = np.reshape(state["eq_data"], model.eq_data.shape)
+        model.geom_contype[:] = state["geom_contype"]
+        for name, value in state["fields"].items():
+            setattr(self, name, value)
+        self.np_random.bit_generator.state = state["np_random"]
+        self.gait.load_state_dict(state["gait"])
+        self._rewards.load_state_dict(state["rewards"])
+        if state["assistance"] is not None and self._assistance is not None:
+            self._assistance.load_state_dict(state["assistance"])
+        mujoco.mj_step1(model, data)  # between steps, data holds mj_step1's results
+        self._warning_count = sum(w.number for w in self._warnings)
 
     # The hook ------------------------------------------------------------------------------
     @property

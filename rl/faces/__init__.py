@@ -1,0 +1,3 @@
+"""Faces wing: what users run and look at, over the learning wing: the command line (`cli`),
+meshcat viewer (`viewer`), recorded rollouts (`replay`), video (`video`), figures (`figures`),
+the demo (`demo`) and the benchmarks (`bench`, `bench_train`)."""

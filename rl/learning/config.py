@@ -1,0 +1,239 @@
+"""What one training run is: `TrainConfig`, its reward presets, and the environment it builds.
+
+A configuration may leave robot-dependent fields at None; `TrainConfig.resolved()` fills them
+from the robot's profile (`rl.profiles`), and the trainer writes the resolved configuration to
+the run's config.json, so that a run is evaluated and resumed with the settings it was trained
+with, whatever the profiles say later. `dataclasses.replace(config, robot=...)` on an unresolved
+configuration takes the new robot's defaults.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any
+
+import gymnasium as gym
+
+import rl  # noqa: F401  (registers the environments)
+from controllers.assistance import Assistance
+from rl.learning.ddpg import DDPGConfig
+from rl.profiles import RobotProfile, profile
+from robots.compass import CompassParams, compass_description
+from robots.description import RobotDescription
+
+__all__ = ["REWARDS", "TrainConfig", "env_description", "make_env", "reward_weights"]
+
+_PENALTIES = {"jerk": 0.001, "fall": 10.0, "distance": 1.0}
+REWARDS: dict[str, dict[str, float]] = {
+    # Harnack et al.'s weights: jerk 0.001, fall 10, final distance 1, and the shaping term 0.01
+    # (0.005 each when combined).
+    "or": {"or": 0.01, **_PENALTIES},
+    "for": {"for": 0.01, **_PENALTIES},
+    "or+for": {"or": 0.005, "for": 0.005, **_PENALTIES},
+}
+"""Reward presets by the name `guidewalk train --reward` takes; a robot's profile adds its gait
+terms (`RobotProfile.gait_rewards`) to each."""
+
+
+def reward_weights(
+    name: str, distance: str = "final", extra: Mapping[str, float] | None = None
+) -> dict[str, float]:
+    """The weights of preset `name`, its distance term paid as `distance` says ("final" at the
+    episode's last step, or "progress" as it accrues), with the terms of `extra` added."""
+    if name not in REWARDS:
+        raise ValueError(f"unknown reward {name!r}; choose from {', '.join(REWARDS)}")
+    weights = dict(REWARDS[name])
+    if distance == "progress":
+        weights["progress"] = weights.pop("distance")
+    elif distance != "final":
+        raise ValueError(f'distance_reward must be "final" or "progress", got {distance!r}')
+    for term, weight in (extra or {}).items():
+        weights[term] = weights.get(term, 0.0) + weight
+    return weights
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run; None fields take the robot's profile (`resolved`)."""
+
+    robot: str = "compass"
+    """Robot name (`guidewalk robots`), one with a profile in `rl.profiles`."""
+    reward: str = "or"
+    """Reward preset: "or", "for" or "or+for" (see REWARDS)."""
+    distance_reward: str | None = None
+    """How the preset pays the distance walked: "final" at the episode's last step (Harnack),
+    "progress" step by step as it accrues; None takes the profile's."""
+    rewards: Mapping[str, float] | None = None
+    """The reward terms' weights, overriding the preset; None: the preset with the profile's
+    distance reward and gait terms (what `resolved` writes here)."""
+    automaton: str = "harnack"
+    """Automaton variant of the orthant reward."""
+    parent: str = "tuned"
+    """"tuned": the parent system with CasADi-tuned gains; "none": no help."""
+    schedule: str = "curriculum"
+    """How the help is withdrawn: "curriculum", "linear", "exponential" or "constant"."""
+    schedule_params: Mapping[str, Any] = field(default_factory=dict)
+    """Extra arguments of the schedule (e.g. decay_steps, half_life); decays default to
+    withdrawing the help by `withdraw_steps`, the curriculum to Yu's `CurriculumParams`
+    updated with the profile's."""
+    withdraw_steps: int | None = None
+    """Steps by which the linear schedule reaches x = 0 and the exponential one 1 % of x0;
+    None is 80 % of `steps`. The curriculum withdraws as fast as the learner allows."""
+    refill: int | None = None
+    """When the help first reaches x = 0, empty the replay buffer and pause the updates until
+    it holds `refill` unassisted transitions; 0 keeps the buffer, None takes the profile's."""
+    x0: tuple[float, float] = (1.0, 1.0)
+    """Initial assistance (balance, propulsion), as multiples of the tuned gains."""
+    steps: int = 100_000
+    """Environment steps of training."""
+    seed: int = 0
+    eval_every: int = 5_000
+    """Steps per training iteration, each followed by an unassisted evaluation."""
+    eval_episodes: int = 1
+    """Evaluation rollouts (the compass starts deterministically: one is enough)."""
+    trial_episodes: int = 1
+    """Rollouts per curriculum trial point."""
+    checkpoint_every: int = 20_000
+    """Steps between checkpoints (taken at the end of the iteration that passes them)."""
+    warmup_steps: int | None = None
+    """Steps trained at x0 before the curriculum starts withdrawing the help, since its
+    reference return is that of a policy that succeeds with help (Yu et al.); None is the
+    profile's share of `steps`."""
+    target_speed: float | None = None
+    """Propulsion target (m/s); None takes the profile's."""
+    balance_height: float | None = None
+    """Balance target height of the pelvis (m, in the environment's frame); None takes the
+    profile's, else its standing height (filled in when the parent is built)."""
+    support_only: bool | None = None
+    """Whether balance only holds the pelvis up, from below `balance_height`
+    (`ParentSystem(support_only=True)`); None takes the profile's, else False."""
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    """Keyword arguments of the environment, over the profile's."""
+    ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(hidden=(64, 64)))
+    """DDPG's hyperparameters (64-64 networks by default: the compass is a small task)."""
+
+    def __post_init__(self) -> None:
+        if self.parent not in ("tuned", "none"):
+            raise ValueError(f'parent must be "tuned" or "none", got {self.parent!r}')
+        for name in ("steps", "eval_every", "eval_episodes", "trial_episodes", "checkpoint_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.withdraw_steps is not None and self.withdraw_steps < 1:
+            raise ValueError(f"withdraw_steps must be at least 1, got {self.withdraw_steps}")
+        if self.refill is not None and self.refill < 0:
+            raise ValueError(f"refill must be at least 0, got {self.refill}")
+        if self.warmup_steps is not None and not 0 <= self.warmup_steps < self.steps:
+            raise ValueError(f"warmup_steps must lie in [0, steps), got {self.warmup_steps}")
+        self.profile()
+        self.weights()
+
+    def profile(self) -> RobotProfile:
+        return profile(self.robot)
+
+    def weights(self) -> dict[str, float]:
+        """The reward terms' weights of this run."""
+        if self.rewards is not None:
+            return dict(self.rewards)
+        p = self.profile()
+        return reward_weights(
+            self.reward, self.distance_reward or p.distance_reward, p.gait_rewards
+        )
+
+    def resolved(self) -> TrainConfig:
+        """This configuration with every robot-dependent None filled from the profile (the
+        balance height, which needs the tuned robot, stays None when the profile has none)."""
+        p = self.profile()
+        params = dict(self.schedule_params)
+        if self.schedule == "curriculum":
+            params = {**p.curriculum, **params}
+        balance_height, support_only = p.balance or (None, False)
+        return replace(
+            self,
+            distance_reward=self.distance_reward or p.distance_reward,
+            rewards=self.weights(),
+            schedule_params=params,
+            withdraw_steps=(
+                max(1, int(0.8 * self.steps))
+                if self.withdraw_steps is None
+                else self.withdraw_steps
+            ),
+            refill=p.refill if self.refill is None else self.refill,
+            warmup_steps=(
+                round(p.warmup * self.steps) if self.warmup_steps is None else self.warmup_steps
+            ),
+            target_speed=p.target_speed if self.target_speed is None else self.target_speed,
+            balance_height=balance_height if self.balance_height is None else self.balance_height,
+            support_only=support_only if self.support_only is None else self.support_only,
+            env_kwargs={**p.env_kwargs, **self.env_kwargs},
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        for name in ("schedule_params", "env_kwargs"):
+            data[name] = _plain(getattr(self, name))
+        data["rewards"] = None if self.rewards is None else dict(self.rewards)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> TrainConfig:
+        """The configuration of a config.json; fields this version does not know (another
+        version's, or a fork's) are left out, here and in `ddpg`."""
+        values = _known(cls, data)
+        ddpg = _known(DDPGConfig, values.get("ddpg", {}))
+        ddpg["hidden"] = tuple(ddpg.get("hidden", (64, 64)))
+        values["ddpg"] = DDPGConfig(**ddpg)
+        values["x0"] = tuple(values.get("x0", (1.0, 1.0)))
+        return cls(**values)
+
+    def updated(self, changes: Mapping[str, Any]) -> TrainConfig:
+        """A copy with `changes` (field -> value; "ddpg.NAME" for the learner's fields)."""
+        ddpg = {k.removeprefix("ddpg."): v for k, v in changes.items() if k.startswith("ddpg.")}
+        top = {k: v for k, v in changes.items() if not k.startswith("ddpg.")}
+        unknown = set(top) - {f.name for f in fields(self)}
+        if unknown:
+            raise ValueError(f"TrainConfig has no field(s) {', '.join(sorted(unknown))}")
+        return replace(self, **top, ddpg=replace(top.get("ddpg", self.ddpg), **ddpg))
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, tuple):
+        return list(value)
+    return value
+
+
+def _known(cls: type, data: Mapping[str, Any]) -> dict[str, Any]:
+    names = {f.name for f in fields(cls)}
+    return {k: v for k, v in data.items() if k in names}
+
+
+def make_env(
+    config: TrainConfig, assistance: Assistance | None = None, **overrides: Any
+) -> gym.Env:
+    """The run's environment: its robot's, with its reward, automaton and environment
+    arguments (over the profile's), helped by `assistance` (None: unassisted, as every
+    evaluation is); `overrides` replace environment arguments (evaluation's start noise)."""
+    p = config.profile()
+    kwargs = {**p.env_kwargs, **config.env_kwargs, **overrides}
+    return gym.make(
+        p.env_id,
+        rewards=config.weights(),
+        automaton=config.automaton,
+        assistance=assistance,
+        **kwargs,
+    )
+
+
+def env_description(env: gym.Env) -> RobotDescription | None:
+    """The robot description an environment was built from, when it is not the registry's
+    default: the legged environments keep theirs, the compass its parameters."""
+    unwrapped = env.unwrapped
+    description = getattr(unwrapped, "description", None)
+    if isinstance(description, RobotDescription):
+        return description
+    params = getattr(unwrapped, "params", None)
+    if isinstance(params, CompassParams):
+        return compass_description(params)
+    return None

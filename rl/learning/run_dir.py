@@ -1,0 +1,224 @@
+"""The run folder: the one module that knows its files.
+
+A run folder holds
+
+| file                 | what                                                                   |
+| -------------------- | ---------------------------------------------------------------------- |
+| `config.json`        | the resolved `TrainConfig` (`guidewalk train --config` takes it back)    |
+| `progress.csv`       | one row per iteration: the unassisted evaluation, assistance, returns   |
+| `schedule_log.json`  | the assistance schedule's decisions                                      |
+| `checkpoint.pt`      | everything a resume needs, as tensors and plain data (`torch.save`,    |
+|                      | read with `weights_only=True`: loading it runs no code)                  |
+| `policy.pt`          | the final policy                                                         |
+| `best_policy.pt`     | the policy of the best multi-start unassisted evaluation so far          |
+| `tensorboard/`       | TensorBoard scalars                                                      |
+
+A folder that already holds a run is never written into by a new run: `RunDir.create` refuses
+unless asked to overwrite, and then clears the run's files first, so what is left never mixes
+two runs.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from rl.learning.config import TrainConfig
+from rl.learning.ddpg import DDPG
+from toolbox.errors import GuidewalkError
+
+__all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "RunDir", "RunExistsError"]
+
+CHECKPOINT_FORMAT = 2
+"""Version 1 pickled the live environment and agent (checkpoint.pkl); 2 holds data only."""
+PROGRESS_FIELDS = (
+    "step",
+    "eval_return",
+    "eval_distance",
+    "eval_fell",
+    "assistance",
+    "x",
+    "train_return",
+    "episodes",
+    "steps_per_s",
+    "wall_time",
+)
+
+
+class CheckpointError(GuidewalkError):
+    """A checkpoint or policy that cannot be read, or belongs to another run's configuration."""
+
+
+class RunExistsError(GuidewalkError):
+    """A new run asked to write into a folder that holds one."""
+
+
+class RunDir:
+    """A run folder (see the module docstring)."""
+
+    CONFIG = "config.json"
+    PROGRESS = "progress.csv"
+    SCHEDULE_LOG = "schedule_log.json"
+    CHECKPOINT = "checkpoint.pt"
+    OLD_CHECKPOINT = "checkpoint.pkl"
+    POLICY = "policy.pt"
+    BEST_POLICY = "best_policy.pt"
+    """The policy of the best unassisted evaluation so far, kept as Stable-Baselines3's
+    EvalCallback keeps best_model: off-policy learners can lose a gait they found, and a
+    researcher wants the one they saw walk."""
+    TENSORBOARD = "tensorboard"
+    FILES = (CONFIG, PROGRESS, SCHEDULE_LOG, CHECKPOINT, OLD_CHECKPOINT, POLICY, BEST_POLICY)
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    def __truediv__(self, name: str) -> Path:
+        return self.path / name
+
+    def holds_run(self) -> bool:
+        return any((self.path / name).exists() for name in (*self.FILES, self.TENSORBOARD))
+
+    @classmethod
+    def create(cls, path: str | Path, overwrite: bool = False) -> RunDir:
+        """The folder for a new run: made if missing; RunExistsError if it holds a run, unless
+        `overwrite`, which removes that run's files first."""
+        run = cls(path)
+        if run.holds_run():
+            if not overwrite:
+                raise RunExistsError(
+                    f"{run.path} already holds a training run; continue it with --resume, "
+                    f"write elsewhere, or pass --overwrite to replace it"
+                )
+            run.clear()
+        run.path.mkdir(parents=True, exist_ok=True)
+        return run
+
+    def clear(self) -> None:
+        for name in self.FILES:
+            (self.path / name).unlink(missing_ok=True)
+        shutil.rmtree(self.path / self.TENSORBOARD, ignore_errors=True)
+
+    def policy_path(self, best: bool = False) -> Path:
+        return self.path / (self.BEST_POLICY if best else self.POLICY)
+
+    def load_policy(self, best: bool = False) -> tuple[DDPG, TrainConfig]:
+        """The trained agent (the final policy, or with `best` the best one) and the run's
+        configuration."""
+        config = TrainConfig.from_dict(self.read_config())
+        path = self.policy_path(best)
+        if not path.exists():
+            raise FileNotFoundError(f"{path} not found: is {self.path} a finished guidewalk run?")
+        try:
+            agent = DDPG.load(path)
+        except Exception as exc:
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise CheckpointError(f"{path} cannot be loaded ({reason})") from None
+        return agent, config
+
+    # -- config ---------------------------------------------------------------------------
+    def write_config(self, config: Mapping[str, Any]) -> None:
+        _atomic_write(self.path / self.CONFIG, json.dumps(config, indent=2).encode())
+
+    def read_config(self) -> dict[str, Any]:
+        path = self.path / self.CONFIG
+        if not path.exists():
+            raise FileNotFoundError(f"{path} not found: is {self.path} a guidewalk run?")
+        return json.loads(path.read_text())
+
+    # -- progress -------------------------------------------------------------------------
+    def append_progress(self, row: Mapping[str, Any]) -> None:
+        path = self.path / self.PROGRESS
+        new = not path.exists()
+        with path.open("a", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
+            if new:
+                writer.writeheader()
+            writer.writerow(row)
+
+    def read_progress(self) -> list[dict[str, str]]:
+        path = self.path / self.PROGRESS
+        if not path.exists():
+            raise FileNotFoundError(f"{path} not found: is {self.path} a guidewalk run?")
+        with path.open(newline="") as handle:
+            return list(csv.DictReader(handle))
+
+    def truncate_progress(self, step: int) -> None:
+        """Drop the rows after `step` (a resume continues from its checkpoint's step)."""
+        if not (self.path / self.PROGRESS).exists():
+            return
+        rows = [row for row in self.read_progress() if int(row["step"]) <= step]
+        with (self.path / self.PROGRESS).open("w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(rows)
+
+    def write_schedule_log(self, log: Iterable[Mapping[str, Any]]) -> None:
+        _atomic_write(self.path / self.SCHEDULE_LOG, json.dumps(list(log), indent=1).encode())
+
+    # -- checkpoint -----------------------------------------------------------------------
+    def write_checkpoint(self, state: Mapping[str, Any]) -> Path:
+        """`state` (tensors and plain data) with the format number, to a temporary file that
+        is renamed over the checkpoint: an interrupted write leaves the previous one."""
+        path = self.path / self.CHECKPOINT
+        tmp = path.with_name(path.name + ".tmp")
+        torch.save({"format": CHECKPOINT_FORMAT, **_plain(state)}, tmp)
+        with tmp.open("rb") as handle:
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+        return path
+
+    def read_checkpoint(self) -> dict[str, Any]:
+        """The checkpoint's state; CheckpointError, in one line, for an old, foreign or
+        corrupted file."""
+        path = self.path / self.CHECKPOINT
+        if not path.exists():
+            if (self.path / self.OLD_CHECKPOINT).exists():
+                raise CheckpointError(
+                    f"{self.path / self.OLD_CHECKPOINT} has checkpoint format 1 (a pickle of "
+                    f"live objects), which this guidewalk no longer loads; retrain the run"
+                )
+            raise FileNotFoundError(f"no checkpoint at {path}")
+        try:
+            state = torch.load(path, weights_only=True)
+        except Exception as exc:  # a truncated or foreign file can fail in many ways
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise CheckpointError(
+                f"{path} is corrupted or not a guidewalk checkpoint ({reason})"
+            ) from None
+        if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+            found = state.get("format") if isinstance(state, dict) else type(state).__name__
+            raise CheckpointError(
+                f"{path} has checkpoint format {found!r}; this guidewalk reads {CHECKPOINT_FORMAT}"
+            )
+        return state
+
+
+def _plain(value: Any) -> Any:
+    """Tensors and Python data only: numpy scalars become Python numbers and arrays tensors,
+    which `torch.load(weights_only=True)` reads without running pickled code."""
+    if isinstance(value, Mapping):
+        return {key: _plain(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return type(value)(_plain(item) for item in value)
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return torch.from_numpy(value.copy())
+    return value
+
+
+def _atomic_write(path: Path, payload: bytes) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("wb") as handle:
+        handle.write(payload)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)

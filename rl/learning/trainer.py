@@ -1,0 +1,289 @@
+"""The trainer: environment + reward + parent system + assistance schedule + DDPG.
+
+Training runs in iterations of `eval_every` environment steps. After each one the policy is
+evaluated deterministically with no assistance (that is the learning curve), and the schedule
+decides the next assistance vector x = (balance, propulsion) from the iteration's returns and, for
+the curriculum, from trial rollouts at lower x. Checkpoints hold the whole training state as
+tensors and plain data (`rl.learning.run_dir`): the agent with its replay buffer and generators,
+the schedule, the training environment mid-episode (MuJoCo's own state, `WalkerEnv.
+episode_state`), counters; so `resume` continues exactly where it stopped: with the same seed, a
+resumed run's learning curve equals an uninterrupted one on CPU.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from controllers.parent import ParentSystem, body_properties, tune_parent
+from controllers.schedules import Schedule, make_schedule
+from rl.learning.config import TrainConfig, env_description, make_env
+from rl.learning.ddpg import DDPG
+from rl.learning.evaluation import Rollout, evaluate_policy, summarise
+from rl.learning.run_dir import CheckpointError, RunDir
+
+__all__ = ["Trainer", "parent_system", "train"]
+
+
+class Trainer:
+    """Holds a run's state; `run()` trains to `config.steps`, checkpointing on the way.
+
+    `config` is resolved against the robot's profile (`TrainConfig.resolved`) and written so to
+    the run folder's config.json. `out` must not hold another run unless `overwrite`
+    (`RunDir.create`); `resume` continues the run a folder holds."""
+
+    def __init__(
+        self, config: TrainConfig, out: str | Path | RunDir, overwrite: bool = False
+    ) -> None:
+        self.run_dir = out if isinstance(out, RunDir) else RunDir.create(out, overwrite)
+        self.out = self.run_dir.path
+        self.config = c = config.resolved()
+        self.eval_env = make_env(c)
+        self.mass = body_properties(c.robot, env_description(self.eval_env)).mass
+        self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
+        self.env = make_env(c, self.parent)
+        self.agent = DDPG((self.env.observation_space, self.env.action_space), c.ddpg, c.seed)
+        self.schedule = self._make_schedule()
+        self._apply(self.schedule.x)
+        self.step = 0
+        self.episodes = 0
+        self.wall_time = 0.0
+        self.best_distance = -np.inf
+        self.buffer_emptied = False
+        """Whether the replay buffer was emptied when the help reached 0 (`TrainConfig.refill`)."""
+        self.obs, _ = self.env.reset(seed=c.seed)
+        self.episode_return = 0.0
+        self.iteration_returns: list[float] = []
+        self._writer = None
+
+    # -- construction ------------------------------------------------------------------------
+
+    def _make_schedule(self) -> Schedule:
+        """The configured schedule from x0; with no parent, a constant zero."""
+        c = self.config
+        if self.parent is None:
+            return make_schedule("constant", np.zeros(2))
+        params = dict(c.schedule_params)
+        if c.schedule == "linear":
+            params.setdefault("decay_steps", max(1, int(c.withdraw_steps)))
+        elif c.schedule == "exponential":
+            params.setdefault("half_life", c.withdraw_steps / np.log2(100.0))
+        return make_schedule(c.schedule, np.array(c.x0, dtype=float), **params)
+
+    def _apply(self, x: np.ndarray) -> None:
+        if self.parent is not None:
+            self.parent.strength = x
+
+    # -- training ----------------------------------------------------------------------------
+
+    def run(self, progress: bool = True) -> dict[str, Any]:
+        """Train to `config.steps`; returns the last evaluation."""
+        c = self.config
+        self.run_dir.write_config(c.to_dict())
+        last: dict[str, Any] = {}
+        with tqdm(
+            total=c.steps, initial=self.step, disable=not progress, unit="step", dynamic_ncols=True
+        ) as bar:
+            while self.step < c.steps:
+                start, begin = time.perf_counter(), self.step
+                for _ in range(min(c.eval_every, c.steps - self.step)):
+                    self._env_step()
+                    bar.update()
+                elapsed = time.perf_counter() - start
+                self.wall_time += elapsed
+                last = self._end_iteration((self.step - begin) / elapsed)
+                bar.set_postfix(
+                    eval_distance=f"{last['eval_distance']:.2f} m",
+                    assistance=f"{last['assistance']:.3f}",
+                )
+                if self.step % c.checkpoint_every < c.eval_every or self.step >= c.steps:
+                    self.save_checkpoint()
+        self.agent.save(self.run_dir.policy_path())
+        return last
+
+    def _env_step(self) -> None:
+        action = self.agent.act(self.obs, explore=True)
+        next_obs, reward, terminated, truncated, _ = self.env.step(action)
+        transition = (self.obs, action, float(reward), next_obs, terminated, truncated)
+        if self.buffer_emptied and self.agent.buffer.size + 1 < self.config.refill:
+            self.agent.store(*transition)  # refilling: updates resume at `refill` transitions
+        else:
+            self.agent.observe(*transition)
+        self.episode_return += float(reward)
+        self.step += 1
+        if terminated or truncated:
+            self.iteration_returns.append(self.episode_return)
+            self.episodes += 1
+            self.episode_return = 0.0
+            self.obs, _ = self.env.reset()
+        else:
+            self.obs = next_obs
+
+    def _end_iteration(self, steps_per_s: float) -> dict[str, Any]:
+        evaluation = self.evaluate(assistance=None)
+        train_return = (
+            float(np.mean(self.iteration_returns))
+            if self.iteration_returns
+            else self.episode_return
+        )
+        self.iteration_returns = []
+        c = self.config
+        warming_up = c.schedule == "curriculum" and self.step < c.warmup_steps
+        if not warming_up:
+            self._apply(
+                self.schedule.update(self.step, evaluate=self._trial, average_return=train_return)
+            )
+        x = self.schedule.x
+        if c.refill and self.parent is not None and not x.any() and not self.buffer_emptied:
+            # The helped transitions' next states carry the parent's forces: an off-policy
+            # critic replaying them goes on predicting help that is gone.
+            self.agent.buffer.clear()
+            self.buffer_emptied = True
+        row = {
+            "step": self.step,
+            "eval_return": evaluation["return"],
+            "eval_distance": evaluation["distance_10s"],
+            "eval_fell": evaluation["falls"],
+            "assistance": float(np.linalg.norm(x)),
+            "x": " ".join(f"{v:.6g}" for v in x),
+            "train_return": train_return,
+            "episodes": self.episodes,
+            "steps_per_s": steps_per_s,
+            "wall_time": self.wall_time,
+        }
+        if evaluation["falls"] == 0 and evaluation["distance_10s"] > self.best_distance:
+            self.best_distance = evaluation["distance_10s"]
+            self.agent.save(self.run_dir.policy_path(best=True))
+        self.run_dir.append_progress(row)
+        self.run_dir.write_schedule_log(record.to_dict() for record in self.schedule.log)
+        self._log_scalars(row)
+        return row
+
+    def evaluate(self, assistance: np.ndarray | None, episodes: int | None = None) -> dict:
+        """Deterministic rollouts on the evaluation environment, unassisted unless
+        `assistance` (an x) is given."""
+        c = self.config
+        env = self.eval_env.unwrapped
+        if assistance is not None and self.parent is not None:
+            helper = copy.deepcopy(self.parent)  # its own state, beside the training env's
+            helper.strength = assistance
+            env.set_assistance(helper)
+        else:
+            env.set_assistance(None)
+        rollouts: list[Rollout] = evaluate_policy(
+            self.eval_env, self._policy, episodes or c.eval_episodes, seed=c.seed + 10_000
+        )
+        return summarise(rollouts, self.mass)
+
+    def _trial(self, x: np.ndarray) -> float:
+        """The curriculum's evaluate(x): mean return of rollouts at assistance x."""
+        return float(self.evaluate(x, self.config.trial_episodes)["return"])
+
+    def _policy(self, obs: np.ndarray) -> np.ndarray:
+        return self.agent.predict(obs)[0]
+
+    # -- files -------------------------------------------------------------------------------
+
+    def _log_scalars(self, row: dict[str, Any]) -> None:
+        if self._writer is None:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self._writer = SummaryWriter(str(self.run_dir / RunDir.TENSORBOARD))
+        for key in ("eval_return", "eval_distance", "assistance", "train_return", "steps_per_s"):
+            self._writer.add_scalar(key, row[key], row["step"])
+        self._writer.flush()
+
+    def save_checkpoint(self) -> Path:
+        """Everything the next steps depend on, as tensors and plain data (`RunDir`)."""
+        return self.run_dir.write_checkpoint(
+            {
+                "config": self.config.to_dict(),
+                "agent": self.agent.state_dict(),
+                "schedule": self.schedule.state_dict(),
+                "env": self.env.unwrapped.episode_state(),
+                "obs": torch.from_numpy(np.asarray(self.obs).copy()),
+                "counters": {
+                    "step": self.step,
+                    "episodes": self.episodes,
+                    "wall_time": self.wall_time,
+                    "episode_return": self.episode_return,
+                    "iteration_returns": list(self.iteration_returns),
+                    "best_distance": float(self.best_distance),
+                    "buffer_emptied": self.buffer_emptied,
+                },
+            }
+        )
+
+    @classmethod
+    def resume(cls, out: str | Path, steps: int | None = None) -> Trainer:
+        """The trainer of the run in `out`, at its last checkpoint (progress rows after it are
+        dropped, so that the learning curve continues without duplicates); `steps` extends the
+        run's budget."""
+        run_dir = RunDir(out)
+        state = run_dir.read_checkpoint()
+        where = run_dir / RunDir.CHECKPOINT
+        try:
+            config = TrainConfig.from_dict(state["config"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"{where} holds no usable configuration: {exc}") from exc
+        if steps is not None:
+            config = replace(config, steps=steps)
+        trainer = cls(config, run_dir)
+        try:
+            trainer.agent.load_state_dict(state["agent"])
+            trainer.schedule.load_state_dict(state["schedule"])
+            trainer._apply(trainer.schedule.x)
+            trainer.env.unwrapped.restore_episode_state(state["env"])
+        except (KeyError, ValueError, RuntimeError) as exc:
+            raise CheckpointError(f"{where} does not fit this configuration: {exc}") from exc
+        trainer.obs = state["obs"].numpy()
+        counters = state["counters"]
+        trainer.step, trainer.episodes = counters["step"], counters["episodes"]
+        trainer.wall_time = counters["wall_time"]
+        trainer.episode_return = counters["episode_return"]
+        trainer.iteration_returns = list(counters["iteration_returns"])
+        trainer.best_distance = counters["best_distance"]
+        trainer.buffer_emptied = counters["buffer_emptied"]
+        run_dir.truncate_progress(trainer.step)
+        return trainer
+
+
+def parent_system(config: TrainConfig, env: gym.Env) -> ParentSystem:
+    """The run's parent system at strength x0, its gains tuned for the walker of `env`, which
+    need not be the registry's default (the compass environment's is Harnack's, a tenth of its
+    mass); targets from the resolved configuration, the balance height else the robot's
+    standing height."""
+    c = config.resolved()
+    description = env_description(env)
+    body = body_properties(c.robot, description)
+    return ParentSystem(
+        tune_parent(c.robot, description=description),
+        body.standing_height if c.balance_height is None else c.balance_height,
+        target_speed=c.target_speed,
+        strength=c.x0,
+        support_only=c.support_only,
+    )
+
+
+def train(
+    config: TrainConfig,
+    out: str | Path,
+    resume: bool = False,
+    progress: bool = True,
+    overwrite: bool = False,
+) -> dict[str, Any]:
+    """Train (or, with `resume`, continue to `config.steps`) a run in `out`; returns its last
+    evaluation row. A new run refuses a folder that holds one unless `overwrite`."""
+    if resume:
+        trainer = Trainer.resume(out, steps=config.steps)
+    else:
+        trainer = Trainer(config, out, overwrite=overwrite)
+    return trainer.run(progress=progress)

@@ -1,0 +1,215 @@
+"""One learning profile per robot: everything the environments, the trainer, the experiment, the
+evaluation and the benchmarks need to know about a robot, in one frozen dataclass.
+
+Adding a robot to the learning commands means writing its `RobotProfile` here; a robot of the
+registry (`guidewalk robots`) without one can be analysed but not trained (`profile` refuses it
+in one line). The environments are registered with gymnasium from `PROFILES` (`rl.envs`).
+
+The profiles are the bottom of the rl package: plain data, importing nothing of rl, so that every
+wing (simulation, learning, faces) may read them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from robots.registry import ROBOTS
+from toolbox.errors import GuidewalkError
+
+__all__ = ["PROFILES", "GaitBand", "Legs", "NoProfileError", "RobotProfile", "profile"]
+
+
+class NoProfileError(GuidewalkError):
+    """A robot of the registry that has no learning profile, or an unknown robot."""
+
+
+@dataclass(frozen=True)
+class Legs:
+    """Where a jointed robot's legs are, for the gait phase: per leg (left first, as the
+    registry's foot sites), the body whose origin is the hip point, and the bodies whose geoms
+    are the foot (or, as "geom:NAME", single geoms)."""
+
+    hip_bodies: tuple[str, str]
+    feet: tuple[tuple[str, ...], tuple[str, ...]]
+
+
+@dataclass(frozen=True)
+class GaitBand:
+    """The gait a robot should walk with, as ranges that `guidewalk evaluate` checks the median
+    episode against; None leaves a criterion out. Lengths are in leg lengths."""
+
+    leg_length: float
+    """Hip-to-sole length (m) the step length is divided by."""
+    speed: tuple[float, float] | None = None
+    """Forward speed (m/s)."""
+    cadence: tuple[float, float] | None = None
+    """Steps per second."""
+    step_length: tuple[float, float] | None = None
+    """Step length over leg length."""
+    step_period: tuple[float, float] | None = None
+    """Step period (s)."""
+    max_symmetry: float | None = None
+    """Largest step-length and step-time symmetry index."""
+    min_success: float = 0.9
+    """Share of starts that walk the whole episode without a fall and cover `min_distance`."""
+    min_distance: float = 1.0
+    """Distance (m) an episode must cover to count as a success."""
+    sources: str = ""
+    """Where the numbers come from."""
+
+
+def _frozen(mapping: Mapping[str, Any] | None = None) -> Mapping[str, Any]:
+    return MappingProxyType(dict(mapping or {}))
+
+
+@dataclass(frozen=True)
+class RobotProfile:
+    """A robot's learning settings (see the module docstring); the measurements behind each
+    choice are in the comments of `PROFILES`."""
+
+    robot: str
+    """Its name in the robot registry."""
+    env_id: str
+    """Gymnasium id of its walking environment."""
+    entry_point: str
+    """"module:Class" of that environment."""
+    legs: Legs | None = None
+    """The jointed robots' legs (the compass's environment knows its own)."""
+    distance_reward: str = "final"
+    """How the reward presets pay the distance walked: "final", all of it at the episode's last
+    step (Harnack et al.), or "progress", each step's share as it accrues."""
+    gait_rewards: Mapping[str, float] = field(default_factory=_frozen)
+    """Reward terms (`rl.envs.reward_terms`) added to every preset of this robot."""
+    target_speed: float = 0.5
+    """Walking speed (m/s) the parent leads towards."""
+    balance: tuple[float, bool] | None = None
+    """(target height (m), support only) of the parent's balance; None: its standing height,
+    held two-sided."""
+    curriculum: Mapping[str, Any] = field(default_factory=_frozen)
+    """`CurriculumParams` fields that replace Yu et al.'s defaults."""
+    warmup: float = 0.2
+    """Share of the steps trained at x0 before the curriculum starts."""
+    refill: int = 0
+    """Transitions the replay buffer must hold again before the updates resume, after it is
+    emptied when the help first reaches x = 0; 0 keeps the buffer."""
+    walking_threshold: float = 3.0
+    """Unassisted distance in 10 s (m) that counts as walking in the experiment."""
+    env_kwargs: Mapping[str, Any] = field(default_factory=_frozen)
+    """Keyword arguments of the environment in training and evaluation."""
+    gait_band: GaitBand | None = None
+    """The gait `guidewalk evaluate` judges the robot's policies by."""
+    bench: bool = True
+    """Whether `guidewalk bench` offers the robot."""
+
+    def __post_init__(self) -> None:
+        if self.robot not in ROBOTS:
+            raise ValueError(f"profile of {self.robot!r}, which is not in the robot registry")
+        if self.distance_reward not in ("final", "progress"):
+            raise ValueError(f"distance_reward must be final or progress: {self.distance_reward}")
+        for name in ("gait_rewards", "curriculum", "env_kwargs"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+
+
+_WITHDRAW_WITHIN_BUDGET = {
+    "max_step_fraction": 1.0,
+    "zero_tolerance": 0.25,
+    "epsilon": 0.25,
+    "max_stage_iterations": 1,
+}
+_INFANT_LEGS = Legs(("left_thigh", "right_thigh"), (("left_foot",), ("right_foot",)))
+
+PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
+    {
+        p.robot: p
+        for p in (
+            RobotProfile(
+                "compass",
+                "guidewalk/Compass-v0",
+                "rl.envs.compass:CompassEnv",
+                target_speed=0.8,  # the virtual-gravity compass walks at about 0.8 m/s
+                # A walking compass's hip never reaches its standing height (l + r = 1.02 m in
+                # the environment): in the virtual-gravity gait it vaults between 0.974 m at
+                # double support and 1.02 m at mid-stance. Held two-sided at 1.0 m, the PD would
+                # push it up and down by more than its weight through every step, dynamics the
+                # unassisted walker does not have; so the parent only holds the hip up, from
+                # below 0.97 m (legs about 0.6 rad apart), and leaves a walking gait alone.
+                balance=(0.97, True),
+                # Yu's parameters assume thousands of iterations: steps of at most 10 % of |x|
+                # need about 90 searches to reach |x| < 1e-4 |x0|, while 100k steps at
+                # eval_every = 5000 give 19. The compass needs the help gone early: DDPG learns
+                # to lean on the balance "catch", and only unassisted training makes a gait. So
+                # a search may step straight to x = 0, one runs after every iteration (the
+                # retain level still guards each step down), and |x| below a quarter of |x0|
+                # counts as none. Steps of half |x| gave 6.9, 6.0, 8.1 m on seeds 0-2 (mujoco
+                # 4.0); tolerances of 0.05 and 0.1 |x0| let the search stall at |x| ~ 0.2 |x0|,
+                # where the policy still needs the catch.
+                curriculum=_WITHDRAW_WITHIN_BUDGET,
+                # The curriculum may start after the first iteration (5k of 100k steps); its
+                # reference return is measured then, or later while it is not yet positive.
+                # With 10 % instead, seed 1 walked at best 4.4 m rather than 9.9 m (mujoco 4.0).
+                warmup=0.05,
+                walking_threshold=7.65,  # the virtual-gravity walker's (guidewalk baseline)
+            ),
+            RobotProfile(
+                "infant-planar",
+                "guidewalk/InfantPlanar-v0",
+                "rl.envs.legged:InfantPlanarEnv",
+                legs=_INFANT_LEGS,
+                # Measured on the infant (p+or, help withdrawn linearly over the first 50k of
+                # 500k steps, buffer emptied then, seeds 0-2): the farthest unassisted
+                # evaluations without a fall went 4.83, 7.50 and 14.31 m with "progress",
+                # against 6.70, 2.44 and 2.17 m with "final" (README, "The infant's legs").
+                distance_reward="progress",
+                curriculum=_WITHDRAW_WITHIN_BUDGET,
+                # The helped transitions' next states carry the parent's forces: an off-policy
+                # critic replaying them goes on predicting help that is gone. With the
+                # 1M-transition buffer kept (p+or, linear 50k, seed 0), unassisted training
+                # episodes lasted 50-130 steps for the next 130k steps; emptied, 300-800
+                # within 40k.
+                refill=5_000,
+            ),
+            RobotProfile(
+                "infant",
+                "guidewalk/Infant-v0",
+                "rl.envs.legged:InfantEnv",
+                legs=_INFANT_LEGS,
+            ),
+            RobotProfile(
+                "bolt",
+                "guidewalk/Bolt-v0",
+                "rl.envs.legged:BoltEnv",
+                legs=Legs(
+                    ("FL_UPPER_LEG", "FR_UPPER_LEG"), (("geom:left_foot",), ("geom:right_foot",))
+                ),
+            ),
+            RobotProfile(
+                "mimo",
+                "guidewalk/MIMo-v0",
+                "rl.envs.legged:MIMoEnv",
+                legs=Legs(
+                    ("left_upper_leg", "right_upper_leg"),
+                    (("left_foot", "left_toes"), ("right_foot", "right_toes")),
+                ),
+            ),
+        )
+    }
+)
+"""The profiles by robot name. talos_legs has none on purpose: its 12 joints and 1.3 m legs have
+had no environment tuned for them, so it is left to the analysis commands."""
+
+
+def profile(robot: str) -> RobotProfile:
+    """The profile of `robot`; NoProfileError (one line, exit 2 in the CLI) for a registry robot
+    without one or an unknown name."""
+    if robot in PROFILES:
+        return PROFILES[robot]
+    if robot in ROBOTS:
+        raise NoProfileError(
+            f"{robot} has no learning profile (rl.profiles), so it cannot be trained or "
+            f"evaluated; `guidewalk analyze robot {robot}` still works. Robots with one: "
+            f"{', '.join(PROFILES)}"
+        )
+    raise NoProfileError(f"unknown robot {robot!r}; choose from {', '.join(PROFILES)}")
