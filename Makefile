@@ -5,12 +5,13 @@ OUT ?= out
 
 .PHONY: demo test lint clean
 
-$(VENV)/.installed: setup.cfg pyproject.toml
+$(VENV)/.installed: setup.cfg pyproject.toml requirements.lock
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	# torch first: its CPU build lies on this machine's disk; asked for later it would pull CUDA.
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[dev,distributed]'
+	# the locked versions: MuJoCo reproduces a simulation bit for bit only within one version
+	$(PY) -m pip install -q -c requirements.lock -e '.[dev,distributed]'
 	touch $@
 
 demo: $(VENV)/.installed

@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Assistance", "BodyState", "ConstantWrench"]
+__all__ = ["Assistance", "BodyState", "ConstantWrench", "Push"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,3 +53,25 @@ class ConstantWrench:
 
     def wrench(self, state: BodyState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return self.strength * self.force, self.strength * self.torque
+
+
+class Push:
+    """A horizontal impulse (N s, + forward) at the assisted body, once per episode: the force
+    impulse / duration over the control step that starts at or after `time` (s). A disturbance,
+    not help, through the same hook; `reset` (at every episode start) arms it again."""
+
+    def __init__(self, impulse: float, time: float, duration: float) -> None:
+        if not (np.isfinite(impulse) and np.isfinite(time) and duration > 0):
+            raise ValueError("a push needs a finite impulse and time, and duration > 0")
+        self.impulse, self.time, self.duration = float(impulse), float(time), float(duration)
+        self.done = False
+
+    def reset(self) -> None:
+        self.done = False
+
+    def wrench(self, state: BodyState) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        force = np.zeros(3)
+        if not self.done and state.time >= self.time - 1e-9:
+            force[0] = self.impulse / self.duration
+            self.done = True
+        return force, np.zeros(3)

@@ -38,7 +38,7 @@ for label, best in (("final", False), ("best", True)):
     if best and not RunDir(run).policy_path(best=True).exists():
         print("best: none (every unassisted evaluation fell)")
         continue
-    evaluation = evaluate_run(run, episodes=1, seed=args.seed, best=best)
+    evaluation = evaluate_run(run, episodes=3 if args.quick else 20, seed=args.seed, best=best)
     print(
         f"{label} policy, unassisted: {evaluation['distance_10s']:.2f} m in 10 s, "
         f"falls {evaluation['falls']}, cycle adherence {evaluation['cycle_adherence']:.2f}"

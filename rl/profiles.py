@@ -60,6 +60,12 @@ class GaitBand:
     sources: str = ""
     """Where the numbers come from."""
 
+    def __post_init__(self) -> None:
+        if not self.leg_length > 0.0:
+            raise ValueError(f"a gait band needs the robot's leg length (m), got {self.leg_length}")
+        if not 0.0 <= self.min_success <= 1.0:
+            raise ValueError(f"min_success must lie in [0, 1], got {self.min_success}")
+
 
 def _frozen(mapping: Mapping[str, Any] | None = None) -> Mapping[str, Any]:
     return MappingProxyType(dict(mapping or {}))
@@ -80,7 +86,7 @@ class RobotProfile:
     """The jointed robots' legs (the compass's environment knows its own)."""
     distance_reward: str = "final"
     """How the reward presets pay the distance walked: "final", all of it at the episode's last
-    step (Harnack et al.), or "progress", each step's share as it accrues."""
+    step (Harnack et al.), "progress", each step's share as it accrues, or "none"."""
     gait_rewards: Mapping[str, float] = field(default_factory=_frozen)
     """Reward terms (`rl.envs.reward_terms`) added to every preset of this robot."""
     target_speed: float = 0.5
@@ -95,19 +101,26 @@ class RobotProfile:
     refill: int = 0
     """Transitions the replay buffer must hold again before the updates resume, after it is
     emptied when the help first reaches x = 0; 0 keeps the buffer."""
+    mirror: bool = False
+    """Whether the trainer adds each transition's left-right mirror image to the replay buffer
+    (`rl.envs.mirror`; the jointed robots' environments give the maps)."""
     walking_threshold: float = 3.0
     """Unassisted distance in 10 s (m) that counts as walking in the experiment."""
     env_kwargs: Mapping[str, Any] = field(default_factory=_frozen)
     """Keyword arguments of the environment in training and evaluation."""
     gait_band: GaitBand | None = None
     """The gait `guidewalk evaluate` judges the robot's policies by."""
+    eval_reset_noise: float = 0.02
+    """Start noise of every evaluation (the environment's reset_noise_scale): uniform in
+    +-this on each joint angle (rad) and velocity (rad/s, m/s), so that no two of the
+    evaluation's starts are the same, the compass's included."""
     bench: bool = True
     """Whether `guidewalk bench` offers the robot."""
 
     def __post_init__(self) -> None:
         if self.robot not in ROBOTS:
             raise ValueError(f"profile of {self.robot!r}, which is not in the robot registry")
-        if self.distance_reward not in ("final", "progress"):
+        if self.distance_reward not in ("final", "progress", "none"):
             raise ValueError(f"distance_reward must be final or progress: {self.distance_reward}")
         for name in ("gait_rewards", "curriculum", "env_kwargs"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
@@ -119,6 +132,17 @@ _WITHDRAW_WITHIN_BUDGET = {
     "epsilon": 0.25,
     "max_stage_iterations": 1,
 }
+_TODDLER = GaitBand(
+    leg_length=0.329,  # MIMo's hip-to-sole height standing (guidewalk analyze robot infant)
+    speed=(0.25, 0.9),
+    cadence=(1.5, 3.5),
+    step_length=(0.3, 0.8),
+    max_symmetry=0.15,
+    min_success=0.9,
+    sources="Badaly & Adolph 2008 (first steps about 12 cm growing to 25 cm within months, at "
+    "0.25-0.8 m/s); Dusing & Thorpe 2007 (0.82 +- 0.25 m/s at the youngest ages, step length "
+    "about half the leg length); symmetry within 0.15 as in adults' clinical norms",
+)
 _INFANT_LEGS = Legs(("left_thigh", "right_thigh"), (("left_foot",), ("right_foot",)))
 
 PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
@@ -152,6 +176,14 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 # With 10 % instead, seed 1 walked at best 4.4 m rather than 9.9 m (mujoco 4.0).
                 warmup=0.05,
                 walking_threshold=7.65,  # the virtual-gravity walker's (guidewalk baseline)
+                gait_band=GaitBand(
+                    leg_length=1.0,
+                    step_length=(0.8 * 0.5895, 1.2 * 0.5895),
+                    step_period=(0.8 * 0.7485, 1.2 * 0.7485),
+                    sources="within 20 % of the passive gait that the virtual-gravity baseline "
+                    "emulates: `guidewalk analyze compass --params harnack --slope 0.07` gives "
+                    "step length 0.5895 m and period 0.7485 s",
+                ),
             ),
             RobotProfile(
                 "infant-planar",
@@ -162,7 +194,18 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 # 500k steps, buffer emptied then, seeds 0-2): the farthest unassisted
                 # evaluations without a fall went 4.83, 7.50 and 14.31 m with "progress",
                 # against 6.70, 2.44 and 2.17 m with "final" (README, "The infant's legs").
-                distance_reward="progress",
+                distance_reward="none",
+                gait_rewards={"speed": 0.05, "step": 1.0},
+                env_kwargs={
+                    "reset_noise_scale": 0.02,
+                    "reward_targets": {
+                        "target_speed": 0.45,
+                        "speed_tolerance": 0.2,
+                        "target_step": 0.18,
+                    },
+                },
+                mirror=True,
+                gait_band=_TODDLER,
                 curriculum=_WITHDRAW_WITHIN_BUDGET,
                 # The helped transitions' next states carry the parent's forces: an off-policy
                 # critic replaying them goes on predicting help that is gone. With the

@@ -1,7 +1,7 @@
 """DDPG: actions, the hand-written backward pass against autograd, one update against an
-autograd reference, Polyak updates, the replay buffer and TD targets (truncation bootstraps,
-termination does not), exploration noise, TD3's options, checkpoints that resume bit for bit,
-and learning Pendulum."""
+autograd reference, the hand-written kernels against the autograd fallback, Polyak updates,
+the replay buffer and TD targets (truncation bootstraps, termination does not), exploration
+noise, TD3's options, checkpoints that resume bit for bit, and learning Pendulum."""
 
 import copy
 
@@ -12,14 +12,8 @@ import torch
 import torch.nn.functional as F
 from gymnasium.spaces import Box
 
-from rl.learning.ddpg import (
-    DDPG,
-    MLP,
-    DDPGConfig,
-    FixedBatchPass,
-    OrnsteinUhlenbeckNoise,
-    ReplayBuffer,
-)
+from rl.learning.ddpg import DDPG, MLP, DDPGConfig, OrnsteinUhlenbeckNoise, ReplayBuffer
+from rl.learning.ddpg_kernels import FixedBatchPass
 
 OBS_DIM, ACT_DIM = 5, 2
 SPACES = (
@@ -52,8 +46,21 @@ def parameters(agent: DDPG) -> list[torch.Tensor]:
     return [p.detach().clone() for m in modules for p in m.parameters()]
 
 
-def test_actions_are_float32_in_bounds():
-    agent = DDPG(SPACES, DDPGConfig(**SMALL, gaussian_sigma=5.0), seed=0)
+def tensors(state: object) -> list[torch.Tensor]:
+    """The tensors in a (nested) state_dict, in order: a FusedAdam's step count and moments,
+    or torch.optim.Adam's per-parameter step counts and moments."""
+    if isinstance(state, torch.Tensor):
+        return [state]
+    if isinstance(state, dict):
+        state = list(state.values())
+    if isinstance(state, list | tuple):
+        return [t for v in state for t in tensors(v)]
+    return []
+
+
+@pytest.mark.parametrize("kernels", [True, False])
+def test_actions_are_float32_in_bounds(kernels):
+    agent = DDPG(SPACES, DDPGConfig(**SMALL, gaussian_sigma=5.0, kernels=kernels), seed=0)
     obs = np.full(OBS_DIM, 100.0)
     warm_up = agent.act(obs, explore=True)
     agent.num_timesteps = agent.config.learning_starts
@@ -115,10 +122,13 @@ def test_hand_written_backward_matches_autograd(join):
             torch.testing.assert_close(grad_extra, expected[-1])
 
 
+@pytest.mark.parametrize("kernels", [True, False])
 @pytest.mark.parametrize("twin_critics", [False, True])
-def test_update_matches_an_autograd_reference(twin_critics):
+def test_update_matches_an_autograd_reference(twin_critics, kernels):
     """One update against the textbook: autograd, F.mse_loss, torch's plain Adam."""
-    config = DDPGConfig(**SMALL, twin_critics=twin_critics, critic_weight_decay=1e-2, tau=0.1)
+    config = DDPGConfig(
+        **SMALL, twin_critics=twin_critics, critic_weight_decay=1e-2, tau=0.1, kernels=kernels
+    )
     agent = DDPG(SPACES, config, seed=0)
     fill(agent, 30)
     actor, critic = copy.deepcopy(agent.actor), copy.deepcopy(agent.critic)
@@ -161,6 +171,33 @@ def test_update_matches_an_autograd_reference(twin_critics):
             ours.parameters(), online.parameters(), old.parameters(), strict=True
         ):
             torch.testing.assert_close(p, 0.9 * before + 0.1 * new.detach())
+
+
+@pytest.mark.parametrize("updates", [1, 50])
+@pytest.mark.parametrize("make", [DDPGConfig, DDPGConfig.td3], ids=["ddpg", "td3"])
+def test_kernels_match_the_autograd_fallback(make, updates):
+    """The same seed and config with and without the hand-written kernels give the same losses
+    and networks, to float32 rounding, and draw the same random numbers. Measured largest
+    differences, DDPG and TD3 alike: none after 1 update (bit for bit here); after 50, 6e-8 in
+    the parameters (online and target) and 2.4e-7 in the losses."""
+    options = {**SMALL, "critic_weight_decay": 1e-2, "action_layer": 1}
+    runs = []
+    for kernels in (True, False):
+        agent = DDPG(SPACES, make(**options, kernels=kernels), seed=0)
+        fill(agent, 40)
+        initial = parameters(agent)
+        runs.append((agent, [agent.update() for _ in range(updates)]))
+    (fused, fused_losses), (plain, plain_losses) = runs
+    assert plain._kernels is None
+    assert not all(map(torch.equal, parameters(plain), initial))
+    for p, want in zip(parameters(fused), parameters(plain), strict=True):
+        torch.testing.assert_close(p, want, rtol=1e-5, atol=1e-6)
+    for ours, theirs in zip(fused_losses, plain_losses, strict=True):
+        assert ours.keys() == theirs.keys()  # the actor moves on the same updates
+        for name, loss in ours.items():
+            torch.testing.assert_close(loss, theirs[name], rtol=1e-5, atol=1e-6)
+    assert fused.rng.bit_generator.state == plain.rng.bit_generator.state
+    assert torch.equal(fused.generator.get_state(), plain.generator.get_state())
 
 
 @pytest.mark.parametrize("tau", [0.0, 1.0])
@@ -271,7 +308,15 @@ def test_save_load_round_trip(tmp_path):
 
 
 @pytest.mark.parametrize("via", ["state_dict", "file"])
-@pytest.mark.parametrize("config", [DDPGConfig(**SMALL), DDPGConfig.td3(**SMALL, noise="ou")])
+@pytest.mark.parametrize(
+    "config",
+    [
+        DDPGConfig(**SMALL),
+        DDPGConfig.td3(**SMALL, noise="ou"),
+        DDPGConfig.td3(**SMALL, kernels=False),
+    ],
+    ids=["ddpg", "td3-ou", "td3-autograd"],
+)
 def test_checkpoint_resumes_bit_for_bit(config, via, tmp_path):
     """Train N steps, checkpoint, train M more; a fresh agent (another seed) loaded from the
     checkpoint on a copy of the env then takes the same actions and ends with the same bits."""
@@ -306,11 +351,8 @@ def test_checkpoint_resumes_bit_for_bit(config, via, tmp_path):
     for p, q in zip(parameters(resumed), parameters(agent), strict=True):
         assert torch.equal(p, q)
     for name in ("actor_optimizer", "critic_optimizer"):
-        ours, theirs = getattr(resumed, name), getattr(agent, name)
-        assert torch.equal(ours.steps, theirs.steps)
-        for a, b in zip(
-            ours.exp_avgs + ours.exp_avg_sqs, theirs.exp_avgs + theirs.exp_avg_sqs, strict=True
-        ):
+        ours, theirs = getattr(resumed, name).state_dict(), getattr(agent, name).state_dict()
+        for a, b in zip(tensors(ours), tensors(theirs), strict=True):
             assert torch.equal(a, b)
     assert resumed.rng.bit_generator.state == agent.rng.bit_generator.state
     assert torch.equal(resumed.generator.get_state(), agent.generator.get_state())

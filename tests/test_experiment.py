@@ -63,7 +63,7 @@ def test_local_experiment_writes_table_and_figure(tmp_path):
 def test_ray_backend_on_a_local_instance(tmp_path):
     pytest.importorskip("ray")
     summary = run_experiment(BASE, seeds=1, out=tmp_path, models=("or",), backend="ray")
-    assert summary["table"]["or"]["falls"][0] in (0.0, 1.0)
+    assert 0.0 <= summary["table"]["or"]["falls"][0] <= 20.0  # of 20 perturbed starts
 
 
 def test_bad_experiment_arguments(tmp_path):

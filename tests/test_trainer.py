@@ -117,7 +117,10 @@ def test_evaluate_reports_gait_metrics(finished, capsys):
     result = evaluate_run(finished, episodes=1)
     for key in (
         "distance_10s",
-        "mean_speed",
+        "speed",
+        "cadence",
+        "step_length_ratio",
+        "success_rate",
         "falls",
         "cycle_adherence",
         "cost_of_transport",
@@ -128,10 +131,13 @@ def test_evaluate_reports_gait_metrics(finished, capsys):
         assert key in result
     assert guidewalk.main(["evaluate", str(finished), "--episodes", "3", "--json"]) == 0
     three = json.loads(capsys.readouterr().out)
-    assert three["episodes"] == len(three["episode_distances"]) == len(three["episode_falls"]) == 3
-    assert np.mean(three["episode_distances"]) == pytest.approx(three["distance_10s"])
-    assert sum(three["episode_falls"]) == three["falls"]
-    assert three["episode_distances"][0] == result["distance_10s"]  # the same first start
+    episodes = three["per_episode"]
+    assert three["episodes"] == len(episodes) == 3
+    distances = [e["distance"] for e in episodes]
+    assert np.median(distances) == pytest.approx(three["distance_10s"])
+    assert sum(e["fell"] for e in episodes) == three["falls"]
+    assert distances[0] == result["distance_10s"]  # the same first start
+    assert len(set(distances)) == 3  # the compass's starts are perturbed too
 
 
 def test_config_of_another_version_loads_without_its_unknown_fields(finished):
@@ -184,8 +190,10 @@ def test_distance_reward_is_paid_as_the_robot_needs():
     harnack = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
     assert TrainConfig(robot="compass").weights() == harnack
     progress = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "progress": 1.0}
-    assert TrainConfig(robot="infant-planar").weights() == progress
-    assert TrainConfig(robot="infant-planar", distance_reward="final").weights() == harnack
+    gait = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "speed": 0.05, "step": 1.0}
+    assert TrainConfig(robot="infant-planar").weights() == gait
+    infant_final = TrainConfig(robot="infant-planar", distance_reward="final").weights()
+    assert infant_final == {**harnack, "speed": 0.05, "step": 1.0}
     assert TrainConfig(robot="compass", distance_reward="progress").weights() == progress
 
 

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from controllers.assistance import Assistance
 from rl.envs.gait_phase import add_gait_sensors
+from rl.envs.mirror import Mirror, joint_mirror
 from rl.envs.walker import WalkerEnv
 from rl.profiles import Legs, profile
 from robots.description import RobotDescription
@@ -274,6 +275,23 @@ class LeggedEnv(WalkerEnv):
 
     def _hip_x(self) -> float:
         return float(self._qpos[0])
+
+    def mirror(self) -> Mirror:
+        """The left-right mirror of this environment's observation and action
+        (`rl.envs.mirror`): joints onto their partners, the gait phase (stance first) onto
+        itself, the feet's contact flags swapped."""
+        model = self.model
+        qpos_perm, qpos_sign, qvel_perm, qvel_sign = joint_mirror(model)
+        skip = self._n_skip
+        nq, nv = model.nq - skip, model.nv
+        gait = nq + nv + np.array([0, 1, 2, 3, 5, 4])  # the phase stays, the contacts swap
+        obs_perm = np.concatenate((qpos_perm[skip:] - skip, nq + qvel_perm, gait))
+        obs_sign = np.concatenate((qpos_sign[skip:], qvel_sign, np.ones(6)))
+        dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]  # every actuator drives one joint
+        actuator_of_dof = {int(d): a for a, d in enumerate(dofs)}
+        act_perm = np.array([actuator_of_dof[int(qvel_perm[d])] for d in dofs])
+        act_sign = qvel_sign[dofs]
+        return Mirror(obs_perm, obs_sign.astype(np.float32), act_perm, act_sign.astype(np.float32))
 
     def _observation(self) -> NDArray[np.float32]:
         gait = self.gait

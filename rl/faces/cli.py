@@ -131,17 +131,29 @@ def register(
     train.set_defaults(run=_train)
 
     evaluate = subparsers.add_parser(
-        "evaluate", parents=[common], help="unassisted rollouts of a trained policy"
+        "evaluate",
+        parents=[common],
+        help="a trained policy's gait from many perturbed starts, against the robot's gait band",
+        description="Unassisted rollouts of a run's policy from --episodes perturbed starts "
+        "(the robot profile's start noise): per episode and as medians, distance, speed, "
+        "cadence, step length (also over leg length), Froude number, double support, "
+        "symmetry indices, step-period CV, cost of transport and success (10 s without a fall "
+        "and at least 1 m), with the verdict of the robot's gait band naming the criteria "
+        "that fail.",
     )
     evaluate.add_argument("run_dir", type=Path, help="a training run's folder")
-    evaluate.add_argument("--episodes", type=int, default=3)
-    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--episodes", type=int, default=20, help="perturbed starts")
+    evaluate.add_argument("--seed", type=int, default=0, help="seed of the first start")
     evaluate.add_argument(
-        "--best",
-        action="store_true",
-        help="the policy of the best unassisted evaluation (best_policy.pt), not the final one",
+        "--push",
+        type=float,
+        default=0.0,
+        metavar="P",
+        help="push the pelvis with an impulse of P N s at a random time in [2, 8] s, "
+        "forward and backward in turn",
     )
-    evaluate.set_defaults(run=_evaluate)
+    _add_best(evaluate)
+    evaluate.set_defaults(run=_evaluate, render=_render_evaluation)
     experiment = subparsers.add_parser(
         "experiment",
         parents=[common],
@@ -220,7 +232,8 @@ def register(
         metavar="BALANCE,PROPULSION",
         help="replay with the run's parent system at this strength (drawn as an arrow)",
     )
-    view.add_argument("--seed", type=int, default=0)
+    view.add_argument("--seed", type=int, default=0, help="the start, as evaluate --seed")
+    _add_best(view)
     view.add_argument("--html", type=Path, help="write a standalone HTML animation")
     view.add_argument("--video", type=Path, help="write a GIF or MP4 (MuJoCo offscreen)")
     view.add_argument("--fps", type=float, default=25.0, help="video frame rate")
@@ -235,6 +248,7 @@ def register(
     figures.add_argument("run_dir", type=Path, help="a training run's folder")
     figures.add_argument("--out", type=Path, required=True, help="folder for the PNG files")
     figures.add_argument("--seed", type=int, default=0, help="seed of the unassisted rollout")
+    _add_best(figures)
     figures.set_defaults(run=_figures)
     parsers.update(
         {
@@ -442,10 +456,59 @@ def _param(text: str) -> tuple[str, Any]:
         return name, value
 
 
+def _add_best(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--best",
+        action="store_true",
+        help="the run's best policy (best_policy.pt: the highest success rate, then gait-band "
+        "criteria met, then median distance, of the training's evaluations), not its final one",
+    )
+
+
 def _evaluate(args: argparse.Namespace) -> dict[str, Any]:
     from rl.learning.evaluation import evaluate_run
 
-    return evaluate_run(args.run_dir, episodes=args.episodes, seed=args.seed, best=args.best)
+    return evaluate_run(
+        args.run_dir, episodes=args.episodes, seed=args.seed, best=args.best, push=args.push
+    )
+
+
+_EPISODE_COLUMNS = (
+    ("fell", "fell", "{}"),
+    ("distance", "m", "{:.2f}"),
+    ("speed", "m/s", "{:.2f}"),
+    ("cadence", "steps/s", "{:.2f}"),
+    ("step_length", "step m", "{:.3f}"),
+    ("step_length_ratio", "/leg", "{:.2f}"),
+    ("symmetry_index_length", "SI len", "{:.2f}"),
+    ("symmetry_index_time", "SI time", "{:.2f}"),
+    ("double_support", "DS", "{:.2f}"),
+    ("cost_of_transport", "CoT", "{:.2f}"),
+)
+
+
+def _render_evaluation(result: dict[str, Any]) -> str:
+    """Every episode as a row, then the medians and the gait band's verdict."""
+    header = ["#", *(label for _, label, _ in _EPISODE_COLUMNS)]
+    rows = [header]
+    for k, episode in enumerate(result["per_episode"]):
+        rows.append([str(k), *(f.format(episode[key]) for key, _, f in _EPISODE_COLUMNS)])
+    rows.append(
+        ["med", "", *(f.format(result[key]) for key, _, f in _EPISODE_COLUMNS if key != "fell")]
+    )
+    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    lines = [
+        f"{result['run']} ({result['policy']}), {result['episodes']} perturbed starts"
+        + (f", push {result['push']:g} N s" if result["push"] else ""),
+        *("  ".join(c.rjust(w) for c, w in zip(row, widths, strict=True)) for row in rows),
+        f"falls {result['falls']} of {result['episodes']}; success rate "
+        f"{result['success_rate']:.0%}; Froude {result['froude']:.3f}; step-period CV "
+        f"{result['step_period_cv']:.2f}",
+    ]
+    if "in_band" in result:
+        verdict = "in the gait band" if result["in_band"] else "outside the gait band: fails "
+        lines.append(verdict + ", ".join(result["failed"]))
+    return "\n".join(lines)
 
 
 def _experiment(args: argparse.Namespace) -> dict[str, Any]:
@@ -538,7 +601,7 @@ def _replay(args: argparse.Namespace):
     if args.robot is None:
         from rl.faces.replay import run_replay
 
-        return run_replay(args.run_dir, args.seed, args.assistance), str(args.run_dir)
+        return run_replay(args.run_dir, args.seed, args.assistance, args.best), str(args.run_dir)
     from rl.faces.replay import load_trajectory, pose_replay
     from robots.registry import get_robot
 
@@ -574,4 +637,4 @@ def _size(text: str) -> tuple[int, int]:
 def _figures(args: argparse.Namespace) -> dict[str, Any]:
     from rl.faces.figures import write_run_figures
 
-    return write_run_figures(args.run_dir, args.out, seed=args.seed)
+    return write_run_figures(args.run_dir, args.out, seed=args.seed, best=args.best)

@@ -18,6 +18,9 @@ from toolbox.demo import run_demo as run_analysis
 
 __all__ = ["render_demo", "run_demo"]
 
+EPISODES = 20
+"""Perturbed starts of the demo's evaluations."""
+
 
 def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = True) -> dict:
     """Analysis figures, a p+or training run in out/p+or, unassisted evaluations of its final
@@ -32,9 +35,9 @@ def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = Tr
         progress=progress,
         overwrite=True,
     )
-    evaluation = evaluate_run(run, episodes=1, seed=seed)
+    evaluation = evaluate_run(run, episodes=EPISODES, seed=seed)
     has_best = RunDir(run).policy_path(best=True).exists()  # absent if every evaluation fell
-    best = evaluate_run(run, episodes=1, seed=seed, best=True) if has_best else None
+    best = evaluate_run(run, episodes=EPISODES, seed=seed, best=True) if has_best else None
     threshold = profile("compass").walking_threshold
     reached, _ = walking_record(run / RunDir.PROGRESS, threshold)
     curve = plot_learning_curves(
@@ -75,9 +78,11 @@ def render_demo(result: dict[str, Any]) -> str:
             lines.append(f"  {label}: none (every evaluation fell)")
             continue
         lines += [
-            f"  {label}, unassisted, 10 s: distance {e['distance_10s']:.2f} m, speed "
-            f"{e['mean_speed']:.2f} m/s, falls {e['falls']}, cycle adherence "
-            f"{e['cycle_adherence']:.2f}",
+            f"  {label}, unassisted, 10 s, median of {e['episodes']} perturbed starts: "
+            f"distance {e['distance_10s']:.2f} m, speed {e['speed']:.2f} m/s, falls "
+            f"{e['falls']}, success {e['success_rate']:.0%}, cycle adherence "
+            f"{e['cycle_adherence']:.2f}, gait band: "
+            + ("in" if e.get("in_band") else f"out ({', '.join(e.get('failed', []))})"),
             f"    step symmetry (length, time) {e['symmetry_index_length']:.3f}, "
             f"{e['symmetry_index_time']:.3f}; period CV {e['step_period_cv']:.3f}; "
             f"cost of transport {e['cost_of_transport']:.3f}",

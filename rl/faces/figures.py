@@ -56,7 +56,11 @@ def _save(fig: Figure, path: Path) -> Path:
 
 
 def write_run_figures(
-    run_dir: str | Path, out: str | Path, seed: int = 0, replay: Replay | None = None
+    run_dir: str | Path,
+    out: str | Path,
+    seed: int = 0,
+    replay: Replay | None = None,
+    best: bool = False,
 ) -> dict[str, str]:
     """Write every figure that applies to the run in `run_dir` into `out`; returns name ->
     path. The rollout is recorded unless `replay` (an unassisted one) is given."""
@@ -73,7 +77,7 @@ def write_run_figures(
             plot_assistance_schedule(*read_schedule(progress)), out / "assistance_schedule.png"
         ),
     }
-    replay = replay or run_replay(run_dir, seed=seed)
+    replay = replay or run_replay(run_dir, seed=seed, best=best)
     automaton = json.loads((run_dir / "config.json").read_text()).get("automaton", "harnack")
     title = f"Unassisted rollout of {run_dir.name} ({replay.times[-1]:.2f} s)"
     figures["orthant_timeline"] = _save(

@@ -140,16 +140,21 @@ def load_trajectory(path: str | Path) -> np.ndarray:
 
 
 def run_replay(
-    run_dir: str | Path, seed: int = 0, assistance: tuple[float, float] | None = None
+    run_dir: str | Path,
+    seed: int = 0,
+    assistance: tuple[float, float] | None = None,
+    best: bool = False,
 ) -> Replay:
-    """A rollout of a training run's final policy: unassisted (as `guidewalk evaluate`), or
-    helped by the run's parent system at strength `assistance` = (balance, propulsion)."""
-    from rl.learning.config import env_description, make_env
+    """A rollout of a training run's final (or, with `best`, best) policy from the start that
+    `guidewalk evaluate --seed SEED` takes first: unassisted, or helped by the run's parent
+    system at strength `assistance` = (balance, propulsion)."""
+    from rl.learning.config import env_description
+    from rl.learning.evaluation import make_evaluation_env
     from rl.learning.run_dir import RunDir
     from rl.learning.trainer import parent_system
 
-    agent, config = RunDir(run_dir).load_policy()
-    env = make_env(config)
+    agent, config = RunDir(run_dir).load_policy(best=best)
+    env = make_evaluation_env(config)
     if assistance is not None:
         if config.parent == "none":
             env.close()

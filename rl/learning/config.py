@@ -46,8 +46,10 @@ def reward_weights(
     weights = dict(REWARDS[name])
     if distance == "progress":
         weights["progress"] = weights.pop("distance")
+    elif distance == "none":
+        del weights["distance"]
     elif distance != "final":
-        raise ValueError(f'distance_reward must be "final" or "progress", got {distance!r}')
+        raise ValueError(f'distance_reward must be "final", "progress" or "none", got {distance!r}')
     for term, weight in (extra or {}).items():
         weights[term] = weights.get(term, 0.0) + weight
     return weights
@@ -63,7 +65,8 @@ class TrainConfig:
     """Reward preset: "or", "for" or "or+for" (see REWARDS)."""
     distance_reward: str | None = None
     """How the preset pays the distance walked: "final" at the episode's last step (Harnack),
-    "progress" step by step as it accrues; None takes the profile's."""
+    "progress" step by step as it accrues, "none" not at all (where gait terms carry the task);
+    None takes the profile's."""
     rewards: Mapping[str, float] | None = None
     """The reward terms' weights, overriding the preset; None: the preset with the profile's
     distance reward and gait terms (what `resolved` writes here)."""
@@ -83,6 +86,9 @@ class TrainConfig:
     refill: int | None = None
     """When the help first reaches x = 0, empty the replay buffer and pause the updates until
     it holds `refill` unassisted transitions; 0 keeps the buffer, None takes the profile's."""
+    mirror: bool | None = None
+    """Add every transition's left-right mirror image to the replay buffer (`rl.envs.mirror`);
+    None takes the profile's."""
     x0: tuple[float, float] = (1.0, 1.0)
     """Initial assistance (balance, propulsion), as multiples of the tuned gains."""
     steps: int = 100_000
@@ -90,8 +96,11 @@ class TrainConfig:
     seed: int = 0
     eval_every: int = 5_000
     """Steps per training iteration, each followed by an unassisted evaluation."""
-    eval_episodes: int = 1
-    """Evaluation rollouts (the compass starts deterministically: one is enough)."""
+    eval_episodes: int = 5
+    """Unassisted evaluation rollouts after each iteration, from perturbed starts (the
+    profile's `eval_reset_noise`): their median distance is the learning curve, and the best
+    policy is the one with the highest success rate, then the most gait-band criteria met,
+    then the farthest median distance."""
     trial_episodes: int = 1
     """Rollouts per curriculum trial point."""
     checkpoint_every: int = 20_000
@@ -159,6 +168,7 @@ class TrainConfig:
                 else self.withdraw_steps
             ),
             refill=p.refill if self.refill is None else self.refill,
+            mirror=p.mirror if self.mirror is None else self.mirror,
             warmup_steps=(
                 round(p.warmup * self.steps) if self.warmup_steps is None else self.warmup_steps
             ),

@@ -25,17 +25,18 @@ counters), so a resumed run is bit-identical on the CPU; `save` / `DDPG.load` wr
 file. The environment's action space must be Box(-1, 1) (gymnasium's `RescaleAction` wraps one
 that is not). Randomness comes only from the agent's own numpy and torch generators.
 
-The update runs without autograd, through hand-written forward and backward passes in
-preallocated buffers (`FixedBatchPass`) and one fused Adam kernel per network (`Adam`), which
-the tests check against autograd and torch.optim: on small networks that is what makes it
-several times faster than SB3's.
+The update is written here with autograd and torch.optim.Adam. By default it runs instead
+through the hand-written kernels of `rl.learning.ddpg_kernels`, which compute the same without
+autograd's bookkeeping: on small networks that is what makes it several times faster than
+SB3's. `DDPGConfig(kernels=False)` runs the autograd version, the reference that the tests
+compare the kernels with.
 """
 
 from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal, Self
@@ -43,20 +44,18 @@ from typing import Any, Literal, Self
 import gymnasium as gym
 import numpy as np
 import torch
+import torch.nn.functional as F
 from gymnasium.spaces import Box
 from numpy.typing import ArrayLike, NDArray
 from torch import Tensor, nn
 from tqdm import tqdm
 
-_add_relu_ = torch.ops.aten._add_relu_
-"""In place x <- relu(x + bias): the fused op of torch's own CPU fusions."""
+from rl.learning.ddpg_kernels import FusedAdam, KernelSteps
 
 __all__ = [
     "DDPG",
     "MLP",
-    "Adam",
     "DDPGConfig",
-    "FixedBatchPass",
     "GaussianNoise",
     "OrnsteinUhlenbeckNoise",
     "ReplayBuffer",
@@ -129,6 +128,10 @@ class DDPGConfig:
     arithmetic many times slower: at 400-300 on InfantPlanar-v0, Adam's step took 0.6 ms
     instead of 0.1 ms, and training ran 124.6 instead of 152.4 steps/s (SB3's DDPG: 89.9 and
     97.7). None leaves torch's setting alone."""
+    kernels: bool = True
+    """Hand-written kernels (`rl.learning.ddpg_kernels`) for the update and `act`; False runs
+    the same update with torch autograd and torch.optim.Adam (the same Adam: eps after the
+    bias-corrected square root, L2 weight decay), slower, as the reference."""
 
     def __post_init__(self) -> None:
         if not self.hidden or min(self.hidden) < 1:
@@ -289,8 +292,8 @@ class MLP(nn.Module):
     (obs -> tanh -> action) or a Q-network ((obs, action) -> Q, the action, `extra`, joining
     the input of hidden layer `join`).
 
-    `forward` is the ordinary autograd version (for `DDPG.predict` and as the reference in the
-    tests); training runs the same network through `FixedBatchPass`.
+    `forward` is the ordinary autograd version; with `DDPGConfig.kernels` training runs the same
+    network through `rl.learning.ddpg_kernels.FixedBatchPass` instead.
     """
 
     def __init__(
@@ -319,133 +322,6 @@ class MLP(nn.Module):
                 x = torch.cat((x, extra), dim=-1)
             x = layer(x) if i == len(self.layers) - 1 else torch.relu(layer(x))
         return torch.tanh(x) if self.tanh else x
-
-
-class FixedBatchPass:
-    """An `MLP`'s forward and backward passes, written out by hand, on batches of one fixed
-    size, in preallocated buffers and without autograd (call under torch.no_grad()).
-
-    This is where the speed is: on a small network autograd's bookkeeping costs more than the
-    arithmetic: at 64-64, these passes and `Adam` cut DDPG's update to two thirds of its time
-    through autograd and torch.optim (the tests check both against those). Each layer's input is
-    one buffer: the layer below writes its output straight into its columns, followed by the
-    extra input's columns at `join`, so no concatenation is needed. Parameter gradients go into
-    each parameter's `.grad`, which the caller preallocates and an optimiser reads. The
-    parameters must be updated in place (optimisers, Polyak and `load_state_dict` do), not
-    replaced.
-    """
-
-    def __init__(self, mlp: MLP, batch_size: int) -> None:
-        # Held here because fetching parameters through nn.Module attributes is slow.
-        self.weights = [layer.weight for layer in mlp.layers]
-        self.biases = [layer.bias for layer in mlp.layers]
-        self._weights_t = [w.t() for w in self.weights]
-        self.n_extra, self.join, self.tanh = mlp.n_extra, mlp.join, mlp.tanh
-        self.inputs = [torch.zeros(batch_size, w.shape[1]) for w in self.weights]
-        """Each layer's input: the previous layer's ReLU output (the network input for layer 0),
-        then the extra input's columns at layer `join`."""
-        self.output = torch.zeros(batch_size, self.weights[-1].shape[0])
-        n_main = [
-            w.shape[1] - (self.n_extra if i == self.join else 0) for i, w in enumerate(self.weights)
-        ]
-        self._main = [x[:, :n] for x, n in zip(self.inputs, n_main, strict=True)]
-        self._extra = self.inputs[self.join][:, n_main[self.join] :]
-        self._grad_main = [torch.zeros(batch_size, n) for n in n_main]
-        self._grad_extra = torch.zeros(batch_size, self.n_extra)
-        self._grad_output = torch.zeros_like(self.output)
-        self._grad_weight_0_t = torch.zeros(self.weights[0].shape[1], self.weights[0].shape[0])
-
-    def forward(self, x: Tensor, extra: Tensor | None = None) -> Tensor:
-        """The network's output (the `output` buffer, valid until the next forward)."""
-        self._main[0].copy_(x)
-        if self.n_extra:
-            self._extra.copy_(extra)
-        w_t, b = self._weights_t, self.biases
-        for i in range(len(w_t) - 1):
-            # one pass for bias and ReLU after the product: addmm would first copy the bias
-            # into the output (a pass of its own), then relu_ make another
-            _add_relu_(torch.mm(self.inputs[i], w_t[i], out=self._main[i + 1]), b[i])
-        torch.addmm(b[-1], self.inputs[-1], w_t[-1], out=self.output)
-        return self.output.tanh_() if self.tanh else self.output
-
-    def backward(
-        self, grad_output: Tensor, param_grads: bool = True, extra_grad: bool = False
-    ) -> Tensor:
-        """Back-propagate dL/d(output) through the last forward: dL/dW and dL/db into the
-        parameters' .grad if param_grads; returns the dL/d(extra) buffer, filled if extra_grad.
-        It goes down only as far as these need (without param_grads, to layer `join`)."""
-        g = grad_output
-        if self.tanh:
-            g = torch.ops.aten.tanh_backward.grad_input(
-                g, self.output, grad_input=self._grad_output
-            )
-        lowest = 0 if param_grads else self.join
-        for i in range(len(self.weights) - 1, lowest - 1, -1):
-            w, b = self.weights[i], self.biases[i]
-            if param_grads:
-                if i == 0:  # for a narrow input MKL computes x^T g far faster than g^T x
-                    torch.mm(self.inputs[0].t(), g, out=self._grad_weight_0_t)
-                    w.grad.copy_(self._grad_weight_0_t.t())
-                else:
-                    torch.mm(g.t(), self.inputs[i], out=w.grad)
-                torch.sum(g, 0, out=b.grad)
-            n_main = self._main[i].shape[1]
-            if extra_grad and i == self.join:
-                torch.mm(g, w[:, n_main:], out=self._grad_extra)
-            if i > lowest:
-                grad = torch.mm(g, w[:, :n_main], out=self._grad_main[i])
-                # ReLU's backward: pass the gradient where the layer's input (a ReLU output) > 0.
-                g = torch.ops.aten.threshold_backward.grad_input(
-                    grad, self._main[i], 0.0, grad_input=grad
-                )
-        return self._grad_extra
-
-
-class Adam:
-    """Adam (Kingma & Ba 2015) with L2 weight decay, as torch.optim.Adam(fused=True) computes
-    it, in one call of torch's fused kernel per step: on networks this small torch.optim's
-    bookkeeping around that kernel costs more than the kernel (a fifth of an update at 64-64).
-    It reads the gradients from the parameters' .grad."""
-
-    def __init__(
-        self, params: Iterable[nn.Parameter], lr: float, weight_decay: float = 0.0
-    ) -> None:
-        self.params = list(params)
-        self.lr, self.weight_decay = lr, weight_decay
-        self.exp_avgs = [torch.zeros_like(p) for p in self.params]
-        self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
-        self.steps = torch.zeros(())
-        """Steps taken, shared by all parameters (the kernel takes it once per parameter)."""
-
-    @torch.no_grad()
-    def step(self) -> None:
-        self.steps.add_(1.0)
-        torch._fused_adam_(
-            self.params,
-            [p.grad for p in self.params],
-            self.exp_avgs,
-            self.exp_avg_sqs,
-            [],
-            [self.steps] * len(self.params),
-            lr=self.lr,
-            beta1=0.9,
-            beta2=0.999,
-            weight_decay=self.weight_decay,
-            eps=1e-8,
-            amsgrad=False,
-            maximize=False,
-        )
-
-    def state_dict(self) -> dict[str, Any]:
-        """The step count and both moments: the live tensors, as torch's state_dicts give."""
-        return {"steps": self.steps, "exp_avgs": self.exp_avgs, "exp_avg_sqs": self.exp_avg_sqs}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.steps.copy_(state["steps"])
-        for ours, theirs in zip(
-            self.exp_avgs + self.exp_avg_sqs, state["exp_avgs"] + state["exp_avg_sqs"], strict=True
-        ):
-            ours.copy_(theirs)
 
 
 Callback = Callable[["DDPG", dict[str, Any]], bool | None]
@@ -502,7 +378,7 @@ class DDPG:
         self.generator = torch.Generator().manual_seed(seed)
         """Draws initial weights and target policy noise."""
 
-        hidden, batch = c.hidden, c.batch_size
+        hidden = c.hidden
         self.actor = MLP(
             self.obs_dim, hidden, self.act_dim, self.generator, c.final_init, tanh=True
         )
@@ -515,20 +391,16 @@ class DDPG:
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self._online = [*self.actor.parameters(), *self.critic.parameters()]
         self._targets = [*self.actor_target.parameters(), *self.critic_target.parameters()]
-        for p in self._online:
-            p.grad = torch.zeros_like(p)  # written by FixedBatchPass.backward, read by Adam
-        self.actor_optimizer = Adam(self.actor.parameters(), c.actor_lr)
-        self.critic_optimizer = Adam(self.critic.parameters(), c.critic_lr, c.critic_weight_decay)
-        self._actor_pass = FixedBatchPass(self.actor, batch)
-        self._critic_passes = [FixedBatchPass(q, batch) for q in self.critic]
-        self._actor_target_pass = FixedBatchPass(self.actor_target, batch)
-        self._critic_target_passes = [FixedBatchPass(q, batch) for q in self.critic_target]
-        self._act_pass = FixedBatchPass(self.actor, 1)
-        self._target = torch.zeros(batch, 1)
-        self._grad_q = torch.zeros(batch, 1)
-        self._target_policy_noise = torch.zeros(batch, self.act_dim)
+        adam = FusedAdam if c.kernels else torch.optim.Adam  # FusedAdam: the same step, one call
+        self.actor_optimizer = adam(self.actor.parameters(), lr=c.actor_lr)
+        self.critic_optimizer = adam(
+            self.critic.parameters(), lr=c.critic_lr, weight_decay=c.critic_weight_decay
+        )
+        self._kernels = KernelSteps(self) if c.kernels else None
+        """The hand-written versions of `act`'s forward pass, `td_target`, `_critic_step` and
+        `_actor_step`, or None to run those with autograd."""
 
-        self.buffer = ReplayBuffer(c.buffer_size, self.obs_dim, self.act_dim, batch)
+        self.buffer = ReplayBuffer(c.buffer_size, self.obs_dim, self.act_dim, c.batch_size)
         self.noise: GaussianNoise | OrnsteinUhlenbeckNoise = (
             GaussianNoise(c.gaussian_sigma, self.act_dim, self.rng)
             if c.noise == "gaussian"
@@ -548,9 +420,10 @@ class DDPG:
         mu(s)."""
         if explore and self.num_timesteps < self.config.learning_starts:
             return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
-        with torch.no_grad():
-            obs = torch.as_tensor(obs, dtype=torch.float32)
-            action = self._act_pass.forward(obs)[0].numpy().copy()
+        if self._kernels is not None:
+            action = self._kernels.act(torch.as_tensor(obs, dtype=torch.float32))
+        else:
+            action = self.predict(obs)[0]
         if explore:
             action = np.clip(action + self.noise(), -1.0, 1.0)
         return action
@@ -603,47 +476,58 @@ class DDPG:
     @torch.no_grad()
     def td_target(self, rewards: Tensor, next_obs: Tensor, nonterminal: Tensor) -> Tensor:
         """r + gamma nonterminal Q'(s', mu'(s') [+ clipped noise]), with the smaller Q' of twin
-        critics: (batch_size, 1) from (batch_size, .) tensors, in a buffer that the next call
-        overwrites."""
+        critics: (batch_size, 1) from (batch_size, .) tensors (with the kernels, in a buffer
+        that the next call overwrites)."""
+        if self._kernels is not None:
+            return self._kernels.td_target(rewards, next_obs, nonterminal)
         c = self.config
-        next_actions = self._actor_target_pass.forward(next_obs)
+        next_actions = self.actor_target(next_obs)
         if c.target_policy_noise > 0.0:
-            noise = self._target_policy_noise.normal_(
+            noise = torch.empty_like(next_actions).normal_(
                 0.0, c.target_policy_noise, generator=self.generator
             )
-            next_actions.add_(noise.clamp_(-c.target_noise_clip, c.target_noise_clip))
-            next_actions.clamp_(-1.0, 1.0)
-        q1, *q2 = (q.forward(next_obs, next_actions) for q in self._critic_target_passes)
-        next_q = torch.minimum(q1, q2[0], out=self._target) if q2 else q1
-        return torch.addcmul(rewards, nonterminal, next_q, value=c.gamma, out=self._target)
+            clip = c.target_noise_clip
+            next_actions = (next_actions + noise.clamp(-clip, clip)).clamp(-1.0, 1.0)
+        next_q = torch.stack([q(next_obs, next_actions) for q in self.critic_target]).amin(0)
+        return rewards + c.gamma * nonterminal * next_q
 
-    @torch.no_grad()
     def update(self) -> dict[str, Tensor]:
         """One gradient step on a minibatch: the critic on the mean squared TD error, then
         (every `policy_delay` steps) the actor up the critic's gradient, -mean Q(s, mu(s)), and
         the Polyak update of both targets. Returns 0-d loss tensors ("critic_loss", and
         "actor_loss" when the actor moved): `float()` them to log; not doing so costs nothing."""
         c = self.config
-        batch = 1.0 / c.batch_size
         obs, actions, rewards, next_obs, nonterminal = self.buffer.sample(self.rng)
         target = self.td_target(rewards, next_obs, nonterminal)
-        critic_losses = []
-        for q in self._critic_passes:
-            error = torch.sub(q.forward(obs, actions), target, out=self._grad_q)
-            critic_losses.append(error.square().mean())
-            q.backward(error.mul_(2.0 * batch))  # d mean(error^2) / dQ
-        self.critic_optimizer.step()
+        losses = {"critic_loss": self._critic_step(obs, actions, target)}
         self.n_updates += 1
-        losses = {"critic_loss": sum(critic_losses[1:], critic_losses[0])}
-
         if self.n_updates % c.policy_delay == 0:
-            q = self._critic_passes[0]
-            losses["actor_loss"] = -q.forward(obs, self._actor_pass.forward(obs)).mean()
-            dq_da = q.backward(self._grad_q.fill_(-batch), param_grads=False, extra_grad=True)
-            self._actor_pass.backward(dq_da)
-            self.actor_optimizer.step()
-            torch._foreach_lerp_(self._targets, self._online, c.tau)
+            losses["actor_loss"] = self._actor_step(obs)
+            with torch.no_grad():
+                torch._foreach_lerp_(self._targets, self._online, c.tau)
         return losses
+
+    def _critic_step(self, obs: Tensor, actions: Tensor, target: Tensor) -> Tensor:
+        """An Adam step of the critics on their mean squared TD errors; returns the errors'
+        sum."""
+        if self._kernels is not None:
+            return self._kernels.critic_step(obs, actions, target)
+        loss = sum(F.mse_loss(q(obs, actions), target) for q in self.critic)
+        self.critic_optimizer.zero_grad()
+        loss.backward()
+        self.critic_optimizer.step()
+        return loss.detach()
+
+    def _actor_step(self, obs: Tensor) -> Tensor:
+        """An Adam step of the actor on -mean Q(s, mu(s)) of the (first) critic; returns that
+        loss."""
+        if self._kernels is not None:
+            return self._kernels.actor_step(obs)
+        loss = -self.critic[0](obs, self.actor(obs)).mean()
+        self.actor_optimizer.zero_grad()
+        loss.backward()  # the critic's gradients too: its zero_grad clears them
+        self.actor_optimizer.step()
+        return loss.detach()
 
     def learn(
         self, total_timesteps: int, callback: Callback | None = None, progress_bar: bool = False

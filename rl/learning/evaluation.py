@@ -1,12 +1,29 @@
-"""Rollouts of a policy and the figures a researcher judges a gait by.
+"""Rollouts of a policy from many perturbed starts, and the figures a gait is judged by.
 
 A rollout records, beside the return, every heel strike (time, landing leg, where the foot
-landed) and the mechanical work of the actuators, from which `toolbox.gait_metrics` gives the
-step symmetry, the step-period variation and the cost of transport.
+landed), the control steps with both feet on the ground, and the mechanical work of the
+actuators. Per episode that gives (`gait_figures`):
+
+| figure              | what                                              | source                 |
+| ------------------- | ------------------------------------------------- | ---------------------- |
+| `distance`, `speed` | stance-foot travel (m) in the episode, over time  |                        |
+| `cadence`           | heel strikes per second                           | Badaly & Adolph 2008   |
+| `step_length`       | mean distance between consecutive landings (m)    | Badaly & Adolph 2008   |
+| `step_length_ratio` | step length over leg length                       | Dusing & Thorpe 2007   |
+| `froude`            | v^2 / (g L): dynamic similarity of walks          | Alexander 1989         |
+| `double_support`    | share of time with both feet on the ground        | Sutherland et al. 1980 |
+| `symmetry_index_*`  | 2 abs(L - R) / (L + R) of step length and time    | Robinson et al. 1987   |
+| `step_period_cv`    | std / mean of the step period                     | Hausdorff 2005         |
+| `cost_of_transport` | actuator work / (m g d)                           | Tucker 1975            |
+| `success`           | 10 s without a fall, at least the band's distance |                        |
+
+`summarise` gives their medians over the episodes and, with a robot's gait band
+(`rl.profiles.GaitBand`), the verdict: which criteria the median episode fails.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,15 +32,29 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from controllers.assistance import Push
 from controllers.parent import body_properties
-from rl.learning.config import env_description, make_env
+from rl.learning.config import TrainConfig, env_description, make_env
 from rl.learning.run_dir import RunDir
+from rl.profiles import GaitBand
 from toolbox.gait_metrics import Touchdown, cost_of_transport, step_metrics
 
-__all__ = ["Policy", "Rollout", "evaluate_policy", "evaluate_run", "rollout", "summarise"]
+__all__ = [
+    "Policy",
+    "Rollout",
+    "band_verdict",
+    "evaluate_policy",
+    "evaluate_run",
+    "gait_figures",
+    "rollout",
+    "summarise",
+]
 
 Policy = Callable[[np.ndarray], np.ndarray]
 """Observation -> action in [-1, 1] (deterministic for evaluation)."""
+
+PUSH_WINDOW = (2.0, 8.0)
+"""When (s) `evaluate_policy`'s push comes, drawn uniformly per episode."""
 
 
 @dataclass
@@ -41,6 +72,8 @@ class Rollout:
     """Mechanical work of the actuators, sum of |force x velocity| dt, sampled once per
     control step (J)."""
     touchdowns: list[Touchdown] = field(default_factory=list)
+    double_support: float = 0.0
+    """Share of control steps that ended with both feet on the ground."""
 
     @property
     def mean_speed(self) -> float:
@@ -54,11 +87,14 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     result = Rollout()
     done = False
     info: dict[str, Any] = {}
+    steps = both = 0
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         result.episode_return += float(reward)
         data = base.data
         result.work += float(np.abs(data.actuator_force * data.actuator_velocity).sum()) * base.dt
+        steps += 1
+        both += all(base.gait.contacts)
         if info["touchdown"]:
             stance = info["stance"]
             foot_x = base.gait.foot_position(stance)[0]
@@ -69,52 +105,153 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     result.distance = float(info["distance"])
     result.duration = float(info["episode_time"])
     result.cycle_adherence = float(info["cycle_adherence"])
+    result.double_support = both / steps
     return result
 
 
 def evaluate_policy(
-    env: gym.Env, policy: Policy, episodes: int = 1, seed: int = 0
+    env: gym.Env, policy: Policy, episodes: int = 1, seed: int = 0, push: float = 0.0
 ) -> list[Rollout]:
-    """`episodes` rollouts with seeds seed, seed + 1, ..."""
-    return [rollout(env, policy, seed + k) for k in range(episodes)]
+    """`episodes` rollouts with seeds seed, seed + 1, ... (the environment's start noise makes
+    each start different). With `push` > 0, episode k is pushed at the pelvis with an impulse
+    of `push` N s, forward for even k and backward for odd k, at a time drawn uniformly in
+    PUSH_WINDOW; the environment must be unassisted."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    if not (math.isfinite(push) and push >= 0.0):
+        raise ValueError(f"push must be an impulse >= 0 (N s), got {push}")
+    base = env.unwrapped
+    results = []
+    for k in range(episodes):
+        if push > 0.0:
+            time = np.random.default_rng(seed + k).uniform(*PUSH_WINDOW)
+            base.set_assistance(Push(push if k % 2 == 0 else -push, time, base.dt))
+        results.append(rollout(env, policy, seed + k))
+    if push > 0.0:
+        base.set_assistance(None)
+    return results
 
 
-def summarise(rollouts: Sequence[Rollout], mass: float, gravity: float = 9.81) -> dict[str, Any]:
-    """Means over rollouts of what `guidewalk evaluate` prints; distances are per episode (10 s
-    by default, so `distance_10s`)."""
-    metrics = [step_metrics(r.touchdowns) for r in rollouts]
-    cot = [cost_of_transport(r.work, mass, r.distance, gravity) for r in rollouts]
+def gait_figures(
+    result: Rollout,
+    mass: float,
+    leg_length: float | None,
+    min_distance: float = 1.0,
+    full_duration: float | None = None,
+    gravity: float = 9.81,
+) -> dict[str, Any]:
+    """One episode's figures (module docstring); ratios to the leg length are NaN without
+    one."""
+    metrics = step_metrics(result.touchdowns)
+    lengths = np.diff([t.foot_x for t in result.touchdowns])
+    step_length = float(lengths.mean()) if lengths.size else math.nan
+    speed = result.mean_speed
+    leg = leg_length if leg_length else math.nan
+    lasted = full_duration is None or result.duration >= full_duration - 1e-9
+    return {
+        "fell": result.fell,
+        "distance": result.distance,
+        "speed": speed,
+        "steps": len(result.touchdowns),
+        "cadence": len(result.touchdowns) / result.duration if result.duration else 0.0,
+        "step_length": step_length,
+        "step_length_ratio": step_length / leg,
+        "froude": speed * speed / (gravity * leg),
+        "double_support": result.double_support,
+        "symmetry_index_length": metrics["symmetry_index_length"],
+        "symmetry_index_time": metrics["symmetry_index_time"],
+        "step_period_cv": metrics["step_period_cv"],
+        "cycle_adherence": result.cycle_adherence,
+        "cost_of_transport": cost_of_transport(result.work, mass, result.distance, gravity),
+        "return": result.episode_return,
+        "success": bool(not result.fell and lasted and result.distance >= min_distance),
+    }
+
+
+MEDIANS = (
+    "distance",
+    "speed",
+    "cadence",
+    "step_length",
+    "step_length_ratio",
+    "froude",
+    "double_support",
+    "symmetry_index_length",
+    "symmetry_index_time",
+    "step_period_cv",
+    "cycle_adherence",
+    "cost_of_transport",
+    "return",
+)
+
+
+def summarise(
+    rollouts: Sequence[Rollout],
+    mass: float,
+    band: GaitBand | None = None,
+    full_duration: float | None = None,
+) -> dict[str, Any]:
+    """Medians over the episodes of `gait_figures`, the falls, the success rate, each
+    episode's figures and, with `band`, the verdict (`band_verdict`)."""
+    leg = band.leg_length if band else None
+    min_distance = band.min_distance if band else 1.0
+    episodes = [gait_figures(r, mass, leg, min_distance, full_duration) for r in rollouts]
     summary: dict[str, Any] = {
         "episodes": len(rollouts),
-        "return": float(np.mean([r.episode_return for r in rollouts])),
-        "distance_10s": float(np.mean([r.distance for r in rollouts])),
-        "mean_speed": float(np.mean([r.mean_speed for r in rollouts])),
         "falls": int(sum(r.fell for r in rollouts)),
         "unstable": int(sum(r.unstable for r in rollouts)),
-        "cycle_adherence": float(np.mean([r.cycle_adherence for r in rollouts])),
-        "cost_of_transport": float(np.mean(cot)),
+        "success_rate": float(np.mean([e["success"] for e in episodes])),
     }
-    for key in metrics[0]:
-        summary[key] = (
-            float(np.nanmean([m[key] for m in metrics]))
-            if any(np.isfinite(m[key]) for m in metrics)
-            else float("nan")
-        )
+    for key in MEDIANS:
+        values = np.array([e[key] for e in episodes], dtype=float)
+        finite = values[np.isfinite(values)]
+        summary[key] = float(np.median(finite)) if finite.size else math.nan
+    summary["distance_10s"] = summary["distance"]  # the learning curve's name
+    if band is not None:
+        summary.update(band_verdict(summary, band))
+    summary["per_episode"] = episodes
     return summary
 
 
+def band_verdict(summary: dict[str, Any], band: GaitBand) -> dict[str, Any]:
+    """Which of the band's criteria the medians of `summary` fail: {"in_band": bool,
+    "failed": [names]}; a NaN figure fails its criterion."""
+    failed = []
+    for name, key in (
+        ("speed", "speed"),
+        ("cadence", "cadence"),
+        ("step_length", "step_length_ratio"),
+        ("step_period", "step_period"),
+    ):
+        bounds = getattr(band, name)
+        if bounds is None:
+            continue
+        cadence = summary["cadence"]
+        period = 1.0 / cadence if cadence > 0 else math.inf
+        value = summary[key] if key != "step_period" else period
+        if not (bounds[0] <= value <= bounds[1]):  # NaN fails
+            failed.append(name)
+    if band.max_symmetry is not None:
+        for key in ("symmetry_index_length", "symmetry_index_time"):
+            if not summary[key] <= band.max_symmetry:
+                failed.append(key.removeprefix("symmetry_index_") + "_symmetry")
+    if not summary["success_rate"] >= band.min_success:
+        failed.append("success")
+    return {"in_band": not failed, "failed": failed}
+
+
 def evaluate_run(
-    out: str | Path, episodes: int = 3, seed: int = 0, best: bool = False
+    out: str | Path, episodes: int = 20, seed: int = 0, best: bool = False, push: float = 0.0
 ) -> dict[str, Any]:
-    """Unassisted deterministic rollouts of a run's final (or best) policy: gait metrics
-    (means over the episodes) and each episode's distance and fall."""
-    if episodes < 1:
-        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    """Unassisted deterministic rollouts of a run's final (or best) policy from `episodes`
+    perturbed starts (the profile's evaluation start noise), pushed if `push` > 0: the medians,
+    the verdict against the robot's gait band, and every episode's figures."""
     agent, config = RunDir(out).load_policy(best=best)
-    env = make_env(config)
+    env = make_evaluation_env(config)
     try:
-        rollouts = evaluate_policy(env, lambda obs: agent.predict(obs)[0], episodes, seed)
+        rollouts = evaluate_policy(env, lambda obs: agent.predict(obs)[0], episodes, seed, push)
         mass = body_properties(config.robot, env_description(env)).mass
+        duration = env.unwrapped.episode_duration
     finally:
         env.close()
     return {
@@ -123,8 +260,11 @@ def evaluate_run(
         "reward": config.reward,
         "parent": config.parent,
         "policy": RunDir(out).policy_path(best).name,
-        **summarise(rollouts, mass),
-        # the means hide a policy that walks 15 m from one start and stands from the next
-        "episode_distances": [r.distance for r in rollouts],
-        "episode_falls": [r.fell for r in rollouts],
+        "push": push,
+        **summarise(rollouts, mass, config.profile().gait_band, duration),
     }
+
+
+def make_evaluation_env(config: TrainConfig) -> gym.Env:
+    """The unassisted environment of a run with the profile's evaluation start noise."""
+    return make_env(config, reset_noise_scale=config.profile().eval_reset_noise)

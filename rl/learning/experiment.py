@@ -50,8 +50,12 @@ MODELS: dict[str, dict[str, str]] = {
 
 
 TABLE_METRICS = (
+    "success_rate",
+    "in_band",
     "distance_10s",
-    "mean_speed",
+    "speed",
+    "cadence",
+    "step_length_ratio",
     "falls",
     "cycle_adherence",
     "symmetry_index_length",
@@ -64,7 +68,14 @@ TABLE_METRICS = (
 def _run_one(config: TrainConfig, out: str, overwrite: bool = False) -> dict[str, Any]:
     """One training run and its evaluation (module level, so that process pools can pickle it)."""
     train(config, out, progress=False, overwrite=overwrite)
-    return evaluate_run(out, episodes=1, seed=config.seed)
+    best = RunDir(out).policy_path(best=True).exists()  # absent if every evaluation fell
+    result = evaluate_run(out, episodes=EVALUATION_STARTS, seed=config.seed, best=best)
+    result["in_band"] = float(result.get("in_band", False))
+    return result
+
+
+EVALUATION_STARTS = 20
+"""Perturbed starts each run's best policy is evaluated from for the table."""
 
 
 def run_experiment(
@@ -253,7 +264,9 @@ def _write_tables(out: Path, table: dict[str, dict[str, Any]], threshold: float)
         f"Unassisted, 10-s episodes; walking = at least {threshold:g} m without a fall. Mean +- "
         "95 % CI over the seeds (steps_to_walk over the seeds that walked). steps_to_walk and "
         "best_distance (the farthest evaluation without a fall, best_policy.pt) come from the "
-        "learning curve; the other columns from a rollout of the final policy.",
+        "learning curve; the other columns are medians over 20 perturbed starts of the best "
+        "policy (the final one where no evaluation kept one); in_band is the share of seeds "
+        "whose best policy is in the robot's gait band.",
         "",
         "| model | " + " | ".join(columns) + " |",
         "|---" * (len(columns) + 1) + "|",

@@ -44,6 +44,7 @@ PROGRESS_FIELDS = (
     "eval_return",
     "eval_distance",
     "eval_fell",
+    "eval_success",
     "assistance",
     "x",
     "train_return",

@@ -27,7 +27,7 @@ from controllers.parent import ParentSystem, body_properties, tune_parent
 from controllers.schedules import Schedule, make_schedule
 from rl.learning.config import TrainConfig, env_description, make_env
 from rl.learning.ddpg import DDPG
-from rl.learning.evaluation import Rollout, evaluate_policy, summarise
+from rl.learning.evaluation import Rollout, evaluate_policy, make_evaluation_env, summarise
 from rl.learning.run_dir import CheckpointError, RunDir
 
 __all__ = ["Trainer", "parent_system", "train"]
@@ -46,17 +46,19 @@ class Trainer:
         self.run_dir = out if isinstance(out, RunDir) else RunDir.create(out, overwrite)
         self.out = self.run_dir.path
         self.config = c = config.resolved()
-        self.eval_env = make_env(c)
+        self.eval_env = make_evaluation_env(c)
         self.mass = body_properties(c.robot, env_description(self.eval_env)).mass
         self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
         self.env = make_env(c, self.parent)
         self.agent = DDPG((self.env.observation_space, self.env.action_space), c.ddpg, c.seed)
+        self.mirror = self.env.unwrapped.mirror() if c.mirror else None
         self.schedule = self._make_schedule()
         self._apply(self.schedule.x)
         self.step = 0
         self.episodes = 0
         self.wall_time = 0.0
-        self.best_distance = -np.inf
+        self.best: tuple[float, ...] = (-np.inf,)
+        """(success rate, band criteria met, median distance) of the best policy so far."""
         self.buffer_emptied = False
         """Whether the replay buffer was emptied when the help reached 0 (`TrainConfig.refill`)."""
         self.obs, _ = self.env.reset(seed=c.seed)
@@ -113,6 +115,11 @@ class Trainer:
         action = self.agent.act(self.obs, explore=True)
         next_obs, reward, terminated, truncated, _ = self.env.step(action)
         transition = (self.obs, action, float(reward), next_obs, terminated, truncated)
+        if self.mirror is not None:  # the same step with the legs' roles exchanged
+            m = self.mirror
+            self.agent.buffer.add(
+                m.obs(self.obs), m.action(action), float(reward), m.obs(next_obs), terminated
+            )
         if self.buffer_emptied and self.agent.buffer.size + 1 < self.config.refill:
             self.agent.store(*transition)  # refilling: updates resume at `refill` transitions
         else:
@@ -152,6 +159,7 @@ class Trainer:
             "eval_return": evaluation["return"],
             "eval_distance": evaluation["distance_10s"],
             "eval_fell": evaluation["falls"],
+            "eval_success": evaluation["success_rate"],
             "assistance": float(np.linalg.norm(x)),
             "x": " ".join(f"{v:.6g}" for v in x),
             "train_return": train_return,
@@ -159,13 +167,22 @@ class Trainer:
             "steps_per_s": steps_per_s,
             "wall_time": self.wall_time,
         }
-        if evaluation["falls"] == 0 and evaluation["distance_10s"] > self.best_distance:
-            self.best_distance = evaluation["distance_10s"]
+        if self._rank(evaluation) > self.best:
+            self.best = self._rank(evaluation)
             self.agent.save(self.run_dir.policy_path(best=True))
         self.run_dir.append_progress(row)
         self.run_dir.write_schedule_log(record.to_dict() for record in self.schedule.log)
         self._log_scalars(row)
         return row
+
+    def _rank(self, evaluation: dict[str, Any]) -> tuple[float, ...]:
+        """How an evaluation ranks for best_policy.pt: success rate, then the gait band's
+        criteria met (none without a band), then the median distance; a policy that falls
+        from every start is never kept."""
+        if evaluation["falls"] == evaluation["episodes"]:
+            return (-np.inf,)
+        failed = len(evaluation.get("failed", ()))
+        return (evaluation["success_rate"], -failed, evaluation["distance_10s"])
 
     def evaluate(self, assistance: np.ndarray | None, episodes: int | None = None) -> dict:
         """Deterministic rollouts on the evaluation environment, unassisted unless
@@ -181,7 +198,8 @@ class Trainer:
         rollouts: list[Rollout] = evaluate_policy(
             self.eval_env, self._policy, episodes or c.eval_episodes, seed=c.seed + 10_000
         )
-        return summarise(rollouts, self.mass)
+        band = c.profile().gait_band
+        return summarise(rollouts, self.mass, band, self.eval_env.unwrapped.episode_duration)
 
     def _trial(self, x: np.ndarray) -> float:
         """The curriculum's evaluate(x): mean return of rollouts at assistance x."""
@@ -216,7 +234,7 @@ class Trainer:
                     "wall_time": self.wall_time,
                     "episode_return": self.episode_return,
                     "iteration_returns": list(self.iteration_returns),
-                    "best_distance": float(self.best_distance),
+                    "best": [float(v) for v in self.best],
                     "buffer_emptied": self.buffer_emptied,
                 },
             }
@@ -250,7 +268,7 @@ class Trainer:
         trainer.wall_time = counters["wall_time"]
         trainer.episode_return = counters["episode_return"]
         trainer.iteration_returns = list(counters["iteration_returns"])
-        trainer.best_distance = counters["best_distance"]
+        trainer.best = tuple(counters["best"])
         trainer.buffer_emptied = counters["buffer_emptied"]
         run_dir.truncate_progress(trainer.step)
         return trainer

@@ -1,0 +1,174 @@
+"""The gait work: evaluation from many starts, pushes, the gait band's verdict, the mirror maps,
+the speed and step reward terms and the position action mode."""
+
+import json
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import guidewalk
+import rl  # noqa: F401
+from controllers.assistance import BodyState, Push
+from rl.envs.reward_terms import RewardTerms
+from rl.learning.evaluation import Rollout, band_verdict, evaluate_policy, summarise
+from rl.profiles import PROFILES, GaitBand
+from toolbox.gait_metrics import Touchdown
+
+TODDLER = PROFILES["infant-planar"].gait_band
+
+
+def walk(step: float, period: float, steps: int = 20, fell: bool = False) -> Rollout:
+    """A rollout of `steps` alternating landings `step` m apart every `period` s."""
+    touchdowns = [Touchdown(k * period, k % 2, k * step) for k in range(1, steps + 1)]
+    duration = 10.0 if not fell else steps * period
+    return Rollout(distance=steps * step, duration=duration, fell=fell, touchdowns=touchdowns)
+
+
+def test_a_toddlers_walk_is_in_the_band():
+    # 0.45 m/s in 0.18 m steps: 2.5 steps/s, 0.55 leg lengths
+    result = summarise([walk(0.18, 0.4, 25)] * 20, mass=10.9, band=TODDLER, full_duration=10.0)
+    assert result["cadence"] == pytest.approx(2.5)
+    assert result["step_length_ratio"] == pytest.approx(0.18 / 0.329)
+    assert result["froude"] == pytest.approx(0.45**2 / (9.81 * 0.329))
+    assert result["success_rate"] == 1.0 and result["in_band"] and result["failed"] == []
+
+
+def test_a_scurry_fails_by_name():
+    # 1.5 m/s in 11 cm steps (session 4's infant): too fast and too many steps, though 11 cm
+    # is a third of the leg, inside the band
+    result = summarise([walk(0.11, 0.0733, 136)] * 5, mass=10.9, band=TODDLER)
+    assert result["failed"] == ["speed", "cadence"]
+
+
+def test_falls_count_against_the_success_rate():
+    rollouts = [walk(0.18, 0.4, 25)] * 17 + [walk(0.18, 0.4, 5, fell=True)] * 3
+    result = summarise(rollouts, mass=10.9, band=TODDLER, full_duration=10.0)
+    assert result["success_rate"] == pytest.approx(0.85) and result["failed"] == ["success"]
+
+
+def test_a_limp_fails_the_symmetry_criterion():
+    touchdowns, x = [], 0.0
+    for k in range(1, 21):  # left lands 26 cm ahead, right 8 cm ahead
+        x += 0.26 if k % 2 == 0 else 0.08
+        touchdowns.append(Touchdown(0.4 * k, k % 2, x))
+    limp = Rollout(distance=x, duration=10.0, touchdowns=touchdowns)
+    result = summarise([limp] * 20, mass=10.9, band=TODDLER, full_duration=10.0)
+    assert result["symmetry_index_length"] == pytest.approx(2 * 0.18 / 0.34)
+    assert result["failed"] == ["length_symmetry"]
+
+
+def test_a_band_needs_a_leg_length():
+    with pytest.raises(ValueError, match="leg length"):
+        GaitBand(leg_length=0.0)
+    with pytest.raises(ValueError, match="min_success"):
+        GaitBand(leg_length=1.0, min_success=2.0)
+
+
+def test_nan_figures_fail_their_criteria():
+    standing = Rollout(distance=0.0, duration=10.0)
+    verdict = band_verdict(summarise([standing], 10.9, TODDLER, 10.0), TODDLER)
+    assert {"cadence", "step_length", "success"} <= set(verdict["failed"])
+
+
+def test_push_is_one_impulse_per_episode():
+    push = Push(2.0, time=0.5, duration=0.01)
+    state = BodyState(np.zeros(3), np.zeros(3), 0.0)
+    forces = [push.wrench(BodyState(state.position, state.velocity, t))[0][0] for t in (0.0, 0.5)]
+    assert forces == [0.0, 200.0] and push.wrench(state)[0][0] == 0.0
+    push.reset()
+    assert push.wrench(BodyState(state.position, state.velocity, 0.6))[0][0] == 200.0
+
+
+def test_a_push_gives_the_robot_its_impulse():
+    env = gym.make("guidewalk/InfantPlanar-v0", reset_noise_scale=0.0)
+    base, mass = env.unwrapped, 10.90487
+    speeds = []
+    for push in (None, Push(2.0, time=0.0, duration=base.dt)):
+        env.reset(seed=0)
+        base.set_assistance(push)
+        env.step(np.zeros(6))
+        mujoco.mj_subtreeVel(base.model, base.data)
+        speeds.append(base.data.subtree_linvel[1, 0])  # the centre of mass's
+    assert speeds[1] - speeds[0] == pytest.approx(2.0 / mass, rel=0.1)  # less the feet's grip
+    zero = lambda obs: np.zeros(6)  # noqa: E731
+    evaluate_policy(env, zero, 2, seed=0, push=2.0)
+    assert base.assistance is None
+    with pytest.raises(ValueError, match="push"):
+        evaluate_policy(env, zero, 1, push=-1.0)
+    with pytest.raises(ValueError, match="episodes"):
+        evaluate_policy(env, zero, 0)
+
+
+@pytest.mark.parametrize("env_id", ["guidewalk/InfantPlanar-v0", "guidewalk/Infant-v0"])
+def test_mirror_is_an_involution_that_fixes_a_symmetric_stance(env_id):
+    env = gym.make(env_id, reset_noise_scale=0.0).unwrapped
+    mirror = env.mirror()
+    standing, _ = env.reset(seed=0)
+    assert np.array_equal(mirror.obs(standing), standing)  # the canonical symmetric state
+    noisy = np.random.default_rng(0).normal(size=standing.shape).astype(np.float32)
+    assert np.array_equal(mirror.obs(mirror.obs(noisy)), noisy)
+    action = np.arange(env.action_space.shape[0], dtype=np.float32)
+    assert np.array_equal(mirror.action(mirror.action(action)), action)
+    half = action.size // 2  # left leg first: the mirror swaps the legs' actions
+    assert np.array_equal(mirror.action(action)[:half], action[half:])
+
+
+def test_mirror_of_a_step_is_the_step_of_the_other_leg():
+    env = gym.make("guidewalk/InfantPlanar-v0", reset_noise_scale=0.0).unwrapped
+    mirror = env.mirror()
+    env.reset(seed=0)
+    action = np.array([0.5, -0.2, 0.1, -0.3, 0.0, 0.2], dtype=np.float32)
+    for _ in range(5):
+        after, *_ = env.step(action)
+    env.reset(seed=0)
+    for _ in range(5):
+        mirrored, *_ = env.step(mirror.action(action))
+    # the legs swapped; the gait phase reads the stance leg, which is the left in both
+    joints = slice(2, 8)
+    assert np.allclose(mirror.obs(after)[joints], mirrored[joints], atol=1e-5)
+
+
+def test_speed_and_step_terms():
+    terms = RewardTerms({"speed": 1.0, "step": 1.0}, target_step=0.2, target_speed=0.5)
+    terms.reset((0.0, 0.0, 0.0, 0.0), 0.0)
+    info = {"touchdown": False}
+    at_target = terms((0, 0, 0, 0), 0.005, [0.0], 0.0, False, 0.0, False, info)
+    assert at_target == pytest.approx(1.0)  # 0.5 m/s over 0.01 s, no touchdown
+    info = {"touchdown": True}
+    terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, 0.2, False, info)
+    assert info["reward_step"] == pytest.approx(0.5)
+    terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.1, False, info)  # a step back
+    assert info["reward_step"] == pytest.approx(-1.0)
+    with pytest.raises(ValueError, match="target_step"):
+        RewardTerms(None, target_step=0.0)
+
+
+def test_position_mode_holds_the_standing_posture_with_servos():
+    env = gym.make("guidewalk/InfantPlanar-v0", action_mode="position", reset_noise_scale=0.0)
+    model = env.unwrapped.model
+    assert np.allclose(model.actuator_gainprm[:, 0], model.actuator_forcerange[:, 1] / 0.3)
+    assert (model.actuator_biasprm[:, 2] < 0).all()  # damping from the joint's inertia
+    env.reset(seed=0)
+    for _ in range(50):
+        obs, _, terminated, _, _ = env.step(np.zeros(6))
+    assert not terminated and np.abs(obs[2:8]).max() < 0.1  # joints near the standing angles
+    with pytest.raises(ValueError, match="action_mode"):
+        gym.make("guidewalk/InfantPlanar-v0", action_mode="velocity")
+
+
+def test_evaluate_command_reports_the_band(tmp_path, capsys):
+    from rl.learning.config import TrainConfig
+    from rl.learning.trainer import train
+
+    train(TrainConfig(robot="infant-planar", steps=200, eval_every=100), tmp_path, progress=False)
+    argv = ["evaluate", str(tmp_path), "--episodes", "3", "--push", "1", "--json"]
+    assert guidewalk.main(argv) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["episodes"] == len(result["per_episode"]) == 3 and result["push"] == 1.0
+    assert "success" in result["failed"] and not result["in_band"]
+    assert guidewalk.main(["evaluate", str(tmp_path), "--episodes", "2"]) == 0
+    assert "outside the gait band" in capsys.readouterr().out
+    for bad in (["--episodes", "0"], ["--push", "-2"]):
+        assert guidewalk.main(["evaluate", str(tmp_path), *bad]) == 2
