@@ -198,11 +198,7 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 gait_rewards={"speed": 0.05, "step": 1.0},
                 env_kwargs={
                     "reset_noise_scale": 0.02,
-                    "reward_targets": {
-                        "target_speed": 0.45,
-                        "speed_tolerance": 0.2,
-                        "target_step": 0.18,
-                    },
+                    "reward_targets": {"target_speed": 0.45, "target_step": 0.18},
                 },
                 mirror=True,
                 gait_band=_TODDLER,

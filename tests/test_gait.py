@@ -141,6 +141,8 @@ def test_speed_and_step_terms():
     assert info["reward_step"] == pytest.approx(0.5)
     terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.1, False, info)  # a step back
     assert info["reward_step"] == pytest.approx(-1.0)
+    info = {"touchdown": False}
+    assert terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.1, False, info) == pytest.approx(0.0)
     with pytest.raises(ValueError, match="target_step"):
         RewardTerms(None, target_step=0.0)
 

@@ -123,7 +123,7 @@ class LeggedEnv(WalkerEnv):
     As the compass's (`rl.envs.reward_terms`): chosen by `rewards={name: weight}` among `or`,
     `for`, `alive`, `fall`, `jerk`, `energy`, `distance`, `progress`, `speed` and `step`;
     default Harnack et al.'s weights; `reward_targets` sets the targets of `speed` and `step`
-    (`target_speed`, `speed_tolerance`, `target_step`). `or` reads the gait phase's (theta1,
+    (`target_speed`, `target_step`). `or` reads the gait phase's (theta1,
     theta2, dtheta1, dtheta2), `for` the base's x, `energy` the sum of absolute normalised
     torques, `distance` the stance foot's travel at the last step, `progress` its travel in
     each step, `speed` the base's forward speed against a target, `step` each step's length

@@ -16,8 +16,8 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | travel (m) since the start; 0 on every other step                                |
 | `progress` | the stance foot's forward travel (m) in this step, the jump to the new stance    |
 |            | foot at a touchdown included: over an episode these add up to `distance`          |
-| `speed`    | exp(-((v - v*) / sigma)^2) of the hip's forward speed v over the step: 1 at the  |
-|            | target speed v*, about 0.02 at 2 sigma from it                                   |
+| `speed`    | 1 - abs(v - v*) / v* of the hip's forward speed v over the step, floored at -1:  |
+|            | 1 at the target speed v*, 0 standing or at 2 v*, -1 walking back at v*          |
 | `step`     | at a touchdown, min(s, s*) / s* - 1/2 of the step length s (the stance foot's    |
 |            | jump, m) against the target s*, floored at -1; 0 on every other step              |
 
@@ -26,8 +26,11 @@ the compass environment's default.
 
 `speed` and `step` shape *how* the robot walks: at a fixed speed v*, paying each step
 min(s, s*) / s* - 1/2 is largest for steps of s* (shorter ones earn less per step, longer ones
-need fewer steps), so the cadence comes out as v* / s*; a backward step costs. Their targets are
-the environment's `target_speed`, `speed_tolerance` and `target_step`.
+need fewer steps), so the cadence comes out as v* / s*; a backward step costs. `speed` rises
+linearly from standing, so that a learner that stands still is drawn towards walking (a Gaussian
+kernel about v* is nearly flat there, and policies trained with one stood: README), and falls
+again past v*, against scurrying. Their targets are the environment's `target_speed` and
+`target_step`.
 
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
@@ -89,7 +92,6 @@ class RewardTerms:
         "_w",
         "dt",
         "keys",
-        "speed_tolerance",
         "target_speed",
         "target_step",
         "weights",
@@ -102,21 +104,17 @@ class RewardTerms:
         *,
         dt: float = 0.01,
         target_speed: float = 0.5,
-        speed_tolerance: float = 0.25,
         target_step: float = 0.2,
     ) -> None:
         for label, value in (
             ("dt", dt),
-            ("speed_tolerance", speed_tolerance),
+            ("target_speed", target_speed),
             ("target_step", target_step),
         ):
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{label} must be positive and finite, got {value}")
-        if not math.isfinite(target_speed):
-            raise ValueError(f"target_speed must be finite, got {target_speed}")
         self.dt = float(dt)
         self.target_speed = float(target_speed)
-        self.speed_tolerance = float(speed_tolerance)
         self.target_step = float(target_step)
         self.weights = check_weights(weights)
         self._orthant = OrthantReward(automaton)
@@ -190,10 +188,8 @@ class RewardTerms:
         r_progress = w_progress * advance
         r_speed = 0.0
         if w_speed:
-            error = (
-                (hip_x - self._prev_hip_x) / self.dt - self.target_speed
-            ) / self.speed_tolerance
-            r_speed = w_speed * math.exp(-error * error)
+            v, target = (hip_x - self._prev_hip_x) / self.dt, self.target_speed
+            r_speed = w_speed * max(-1.0, 1.0 - abs(v - target) / target)
         r_step = 0.0
         if w_step and info["touchdown"]:
             s_target = self.target_step
