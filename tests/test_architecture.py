@@ -3,7 +3,6 @@
 import ast
 
 import pytest
-
 from conftest import REPO
 
 ORDER = ("robots", "toolbox", "controllers", "rl.profiles", "rl.envs", "rl.learning", "rl.faces")
