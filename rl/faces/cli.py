@@ -376,7 +376,8 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     given = {name: getattr(args, name) for name in _TRAIN_FIELDS if getattr(args, name) is not None}
     if args.schedule_param is not None:
         given["schedule_params"] = dict(args.schedule_param)
-    if args.net is not None or args.td3:
+    learner = (args.net, args.learning_starts, args.final_init)
+    if args.td3 or any(option is not None for option in learner):
         given["ddpg"] = _ddpg(args)
     if args.config is None:
         defaults = {k: v for k, v in _DEFAULTS.items() if k in _TRAIN_FIELDS and v is not None}
@@ -414,7 +415,7 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--distance-reward",
-        choices=("final", "progress"),
+        choices=("final", "progress", "none"),
         help="pay the distance walked at the episode's end (Harnack) or step by step as it "
         "accrues (default: the robot's profile, rl.profiles)",
     )
@@ -424,14 +425,29 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="TD3's refinements: twin critics, target policy smoothing, delayed actor",
     )
+    parser.add_argument(
+        "--learning-starts",
+        type=int,
+        help="steps of random actions before the updates start (default: 100; SB3's TD3 1000)",
+    )
+    parser.add_argument(
+        "--final-init",
+        choices=("lillicrap", "fan-in"),
+        help="final layers in U[-3e-3, 3e-3] (Lillicrap's DDPG, the default) or fan-in as the "
+        "other layers (TD3, SB3)",
+    )
 
 
 def _ddpg(args: argparse.Namespace) -> DDPGConfig:
     """The learner of `train` and `experiment`: DDPG, or with --td3 TD3's refinements."""
     from rl.learning.ddpg import DDPGConfig
 
-    hidden = _widths(args.net or "64,64")
-    return DDPGConfig.td3(hidden=hidden) if args.td3 else DDPGConfig(hidden=hidden)
+    options: dict[str, Any] = {"hidden": _widths(args.net or "64,64")}
+    if args.learning_starts is not None:
+        options["learning_starts"] = args.learning_starts
+    if args.final_init is not None:
+        options["final_init"] = None if args.final_init == "fan-in" else 3e-3
+    return DDPGConfig.td3(**options) if args.td3 else DDPGConfig(**options)
 
 
 def _widths(text: str) -> tuple[int, ...]:
