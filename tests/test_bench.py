@@ -4,6 +4,7 @@
 import tempfile
 
 import mujoco
+import numpy as np
 import pytest
 
 from rl.faces.bench import benchmark
@@ -33,3 +34,25 @@ def test_training_benchmark_reports_both_rates_and_leaves_no_sb3_logs(tmp_path, 
     assert figures["ratio"] == pytest.approx(figures["steps_per_s"] / figures["sb3_steps_per_s"])
     assert 0 < figures["flop_share"] < 1
     assert not list(tmp_path.glob("SB3-*"))
+
+
+def test_bench_learn_runs_both_learners_on_the_same_seeds():
+    from rl.faces.bench_learn import benchmark_learning
+    from rl.learning.config import TrainConfig
+    from rl.learning.ddpg import DDPGConfig
+
+    config = TrainConfig(
+        robot="compass",
+        parent="none",
+        steps=400,
+        eval_every=200,
+        ddpg=DDPGConfig(hidden=(16, 16), learning_starts=100, batch_size=32),
+    )
+    result = benchmark_learning(config, seeds=2)
+    for learner in ("guidewalk", "sb3_td3"):
+        per_seed = result[learner]["per_seed"]
+        assert len(per_seed) == 2 and all(0.0 <= r["success_rate"] <= 1.0 for r in per_seed)
+        distances = [r["distance"] for r in per_seed]
+        assert result[learner]["median_distance"] == pytest.approx(np.median(distances))
+    with pytest.raises(ValueError, match="seeds"):
+        benchmark_learning(config, seeds=0)

@@ -200,6 +200,31 @@ def register(
         "--steps", type=int, default=3000, help="timed training steps of each implementation"
     )
     bench_train.set_defaults(run=_bench_train)
+    bench_learn = kinds.add_parser(
+        "learn",
+        parents=[common],
+        help="this learner against Stable-Baselines3's TD3: best policies from 20 starts, "
+        "median over seeds",
+        description="Train guidewalk's learner (as `train` would, with the options below) and "
+        "SB3's TD3 (64-64, noise 0.1, learning_starts 1000, no parent) on the same environment, "
+        "reward, budget and seeds 0..K-1; each run's best policy is evaluated unassisted from "
+        "20 perturbed starts. Figures, not pass/fail.",
+    )
+    bench_learn.add_argument("--robot", default="compass", help="robot name")
+    bench_learn.add_argument("--seeds", type=int, default=3, help="seeds 0..K-1")
+    bench_learn.add_argument("--steps", type=int, default=100_000, help="steps per run")
+    bench_learn.add_argument("--reward", default="or", help="reward preset: or, for, or+for")
+    bench_learn.add_argument(
+        "--parent", default="none", choices=("tuned", "none"), help="guidewalk's run's parent"
+    )
+    bench_learn.add_argument(
+        "--schedule",
+        default="curriculum",
+        choices=("curriculum", "linear", "exponential", "constant"),
+        help="how the parent's help is withdrawn (with --parent tuned)",
+    )
+    _add_learner_options(bench_learn)
+    bench_learn.set_defaults(run=_bench_learn)
     demo = subparsers.add_parser(
         "demo",
         parents=[common],
@@ -255,6 +280,7 @@ def register(
             "baseline compass": vg,
             "bench env": env,
             "bench train": bench_train,
+            "bench learn": bench_learn,
             "train": train,
             "evaluate": evaluate,
             "experiment": experiment,
@@ -571,6 +597,27 @@ def _bench_train(args: argparse.Namespace) -> dict[str, Any]:
             profile(args.robot).env_id, hidden=_widths(args.net), steps=args.steps
         ),
     }
+
+
+def _bench_learn(args: argparse.Namespace) -> dict[str, Any]:
+    import sys
+
+    from rl.faces.bench_learn import benchmark_learning
+    from rl.learning.config import TrainConfig
+
+    config = TrainConfig(
+        robot=args.robot,
+        reward=args.reward,
+        parent=args.parent,
+        schedule=args.schedule,
+        steps=args.steps,
+        withdraw_steps=args.withdraw_steps,
+        distance_reward=args.distance_reward,
+        ddpg=_ddpg(args),
+    )
+    return benchmark_learning(
+        config, args.seeds, progress=lambda message: print(message, file=sys.stderr)
+    )
 
 
 def _demo(args: argparse.Namespace) -> dict[str, Any]:
