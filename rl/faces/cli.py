@@ -362,6 +362,7 @@ def _bench_env(args: argparse.Namespace) -> dict[str, Any]:
 
 _TRAIN_FIELDS = (
     "robot",
+    "mirror",
     "reward",
     "distance_reward",
     "automaton",
@@ -444,6 +445,12 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         choices=("final", "progress", "none"),
         help="pay the distance walked at the episode's end (Harnack) or step by step as it "
         "accrues (default: the robot's profile, rl.profiles)",
+    )
+    parser.add_argument(
+        "--mirror",
+        action=argparse.BooleanOptionalAction,
+        help="add each transition's left-right mirror image to the replay buffer (default: "
+        "the robot's profile)",
     )
     parser.add_argument("--net", help="hidden layer widths, e.g. 400,300 (default: 64,64)")
     parser.add_argument(
@@ -565,6 +572,7 @@ def _experiment(args: argparse.Namespace) -> dict[str, Any]:
         schedule=args.schedule,
         withdraw_steps=args.withdraw_steps,
         distance_reward=args.distance_reward,
+        mirror=args.mirror,
         eval_every=args.eval_every,
         ddpg=_ddpg(args),
     )
@@ -613,6 +621,7 @@ def _bench_learn(args: argparse.Namespace) -> dict[str, Any]:
         steps=args.steps,
         withdraw_steps=args.withdraw_steps,
         distance_reward=args.distance_reward,
+        mirror=args.mirror,
         ddpg=_ddpg(args),
     )
     return benchmark_learning(
