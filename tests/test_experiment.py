@@ -3,14 +3,14 @@
 import json
 import math
 
-import numpy as np
 import pytest
 
 from rl.learning.ddpg import DDPGConfig
 from rl.learning.experiment import (
     MODELS,
     best_so_far,
-    confidence_interval,
+    describe,
+    mann_whitney,
     run_experiment,
     walking_record,
 )
@@ -26,12 +26,22 @@ BASE = TrainConfig(
 )
 
 
-def test_confidence_interval_matches_student_t():
-    mean, half = confidence_interval([1.0, 2.0, 3.0, 4.0, 5.0])
-    # t(0.975, 4) = 2.776445; s = sqrt(2.5)
-    assert mean == 3.0 and half == pytest.approx(2.776445 * math.sqrt(2.5) / math.sqrt(5), rel=1e-6)
-    assert confidence_interval([7.0]) == (7.0, 0.0)
-    assert all(np.isnan(confidence_interval([float("nan")])))
+def test_describe_gives_median_quartiles_and_a_bootstrap_interval():
+    d = describe([1.0, 2.0, 3.0, 4.0, 5.0, float("nan")])
+    assert (d["median"], d["q25"], d["q75"], d["n"]) == (3.0, 2.0, 4.0, 5)
+    # the median of 5 resampled seeds lies between the 2nd and 4th values 95 % of the time
+    assert 1.0 <= d["ci_low"] <= 2.0 and 4.0 <= d["ci_high"] <= 5.0
+    assert describe([7.0])["ci_low"] == describe([7.0])["ci_high"] == 7.0
+    assert describe([float("nan")])["n"] == 0
+
+
+def test_mann_whitney_matches_the_exact_distribution():
+    # U = 0 for fully separated samples of 3 and 3: exact two-sided p = 2 / C(6, 3) = 0.1
+    assert mann_whitney([1.0, 2.0, 3.0], [4.0, 5.0, 6.0], nan_as=0.0) == pytest.approx(0.1)
+    # a seed that never walked counts as the stated value, here the slowest
+    p = mann_whitney([1.0, 2.0, float("nan")], [3.0, 4.0, 5.0], nan_as=10.0)
+    assert p == pytest.approx(mann_whitney([1.0, 2.0, 10.0], [3.0, 4.0, 5.0], nan_as=0.0))
+    assert math.isnan(mann_whitney([1.0], [1.0], nan_as=0.0))
 
 
 def test_walking_counts_only_evaluations_without_a_fall(tmp_path):
@@ -52,8 +62,9 @@ def test_local_experiment_writes_table_and_figure(tmp_path):
     )
     assert set(summary["table"]) == {"p+or", "for"}
     row = summary["table"]["p+or"]
-    assert len(row["distance_10s"]) == 2 and 0 <= row["seeds_walking"] <= 2
-    assert row["best_distance"][0] >= 0.0
+    assert row["distance_10s"]["n"] == 2 and 0 <= row["seeds_walking"] <= 2
+    assert row["best_distance"]["median"] >= 0.0
+    assert set(summary["table"]["for"]["u_test_p"]) == {"steps_to_walk", "best_distance"}
     for name in ("table.csv", "table.md", "learning_curves.png", "summary.json"):
         assert (tmp_path / name).stat().st_size > 0
     assert json.loads((tmp_path / "summary.json").read_text())["threshold"] == 0.5
@@ -63,7 +74,7 @@ def test_local_experiment_writes_table_and_figure(tmp_path):
 def test_ray_backend_on_a_local_instance(tmp_path):
     pytest.importorskip("ray")
     summary = run_experiment(BASE, seeds=1, out=tmp_path, models=("or",), backend="ray")
-    assert 0.0 <= summary["table"]["or"]["falls"][0] <= 20.0  # of 20 perturbed starts
+    assert 0.0 <= summary["table"]["or"]["falls"]["median"] <= 20.0  # of 20 perturbed starts
 
 
 def test_bad_experiment_arguments(tmp_path):

@@ -18,15 +18,17 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | foot at a touchdown included: over an episode these add up to `distance`          |
 | `speed`    | 1 - abs(v - v*) / v* of the hip's forward speed v over the step, floored at -1:  |
 |            | 1 at the target speed v*, 0 standing or at 2 v*, -1 walking back at v*          |
-| `step`     | at a touchdown, min(s, s*) / s* - 1/2 of the step length s (the stance foot's    |
-|            | jump, m) against the target s*, floored at -1; 0 on every other step              |
+| `step`     | at a touchdown, max(0, min(s, s*) / s* - 1/2) of the step length s (the stance   |
+|            | foot's jump, m) against the target s*; 0 on every other step                      |
 
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
 
 `speed` and `step` shape *how* the robot walks: at a fixed speed v*, paying each step
 min(s, s*) / s* - 1/2 is largest for steps of s* (shorter ones earn less per step, longer ones
-need fewer steps), so the cadence comes out as v* / s*; a backward step costs. `speed` rises
+need fewer steps), so the cadence comes out as v* / s*. Steps shorter than s* / 2 earn nothing
+rather than a penalty: with one (down to -1 for a step back) the infant learnt to stand, since
+its first clumsy steps cost (README, "The infant's gait"). `speed` rises
 linearly from standing, so that a learner that stands still is drawn towards walking (a Gaussian
 kernel about v* is nearly flat there, and policies trained with one stood: README), and falls
 again past v*, against scurrying. Their targets are the environment's `target_speed` and
@@ -193,7 +195,7 @@ class RewardTerms:
         r_step = 0.0
         if w_step and info["touchdown"]:
             s_target = self.target_step
-            r_step = w_step * max(-1.0, min(advance, s_target) / s_target - 0.5)
+            r_step = w_step * max(0.0, min(advance, s_target) / s_target - 0.5)
         self._prev_action = action
         self._prev_hip_x = hip_x
         self._prev_travel = travel

@@ -31,7 +31,9 @@ from rl.profiles import profile
 __all__ = [
     "MODELS",
     "best_so_far",
-    "confidence_interval",
+    "bootstrap_median",
+    "describe",
+    "mann_whitney",
     "plot_learning_curves",
     "read_curve",
     "read_progress",
@@ -161,15 +163,50 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
     return results
 
 
-def confidence_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, float]:
-    """(mean, half-width) of a Student-t confidence interval; half-width 0 for one value."""
+BOOTSTRAP = 10_000
+"""Resamples of the bootstrap intervals (seeded, so a table repeats)."""
+
+
+def describe(values: Sequence[float], level: float = 0.95) -> dict[str, float]:
+    """Median, interquartile range and a percentile-bootstrap `level` interval of the median
+    of the finite `values` (NaN where there are none), and how many there were."""
     data = np.asarray([v for v in values if np.isfinite(v)], dtype=float)
     if data.size == 0:
-        return float("nan"), float("nan")
-    if data.size == 1:
-        return float(data[0]), 0.0
-    half = stats.t.ppf(0.5 + level / 2, data.size - 1) * data.std(ddof=1) / np.sqrt(data.size)
-    return float(data.mean()), float(half)
+        nan = float("nan")
+        return {"median": nan, "q25": nan, "q75": nan, "ci_low": nan, "ci_high": nan, "n": 0}
+    low, high = bootstrap_median(data[None, :], level)
+    q25, median, q75 = np.percentile(data, [25, 50, 75])
+    return {
+        "median": float(median),
+        "q25": float(q25),
+        "q75": float(q75),
+        "ci_low": float(low[0]),
+        "ci_high": float(high[0]),
+        "n": int(data.size),
+    }
+
+
+def bootstrap_median(
+    samples: np.ndarray, level: float = 0.95, resamples: int = BOOTSTRAP
+) -> tuple[np.ndarray, np.ndarray]:
+    """Percentile-bootstrap interval of the median of each row of `samples` (rows: quantities,
+    columns: seeds), resampling the seeds with one seeded generator."""
+    rng = np.random.default_rng(0)
+    n = samples.shape[1]
+    picks = rng.integers(0, n, size=(resamples, n))
+    medians = np.median(samples[:, picks], axis=2)  # (rows, resamples)
+    tail = (1.0 - level) / 2.0
+    return np.quantile(medians, tail, axis=1), np.quantile(medians, 1.0 - tail, axis=1)
+
+
+def mann_whitney(a: Sequence[float], b: Sequence[float], nan_as: float) -> float:
+    """Two-sided Mann-Whitney U p-value of two samples, NaNs (seeds that never walked) counted
+    as `nan_as`; NaN when either sample is empty or both are constant and equal."""
+    x = np.nan_to_num(np.asarray(a, dtype=float), nan=nan_as)
+    y = np.nan_to_num(np.asarray(b, dtype=float), nan=nan_as)
+    if x.size == 0 or y.size == 0 or (np.ptp(np.concatenate((x, y))) == 0.0):
+        return float("nan")
+    return float(stats.mannwhitneyu(x, y, alternative="two-sided").pvalue)
 
 
 def read_progress(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -215,10 +252,12 @@ def summarise_experiment(
     threshold: float | None,
     results: dict[tuple[str, int], dict],
 ) -> dict[str, Any]:
-    """The table (mean and 95 % CI over seeds), written as table.csv and table.md, and the
-    learning-curve figure."""
+    """The table (per model: median, interquartile range and bootstrap 95 % interval over the
+    seeds; Mann-Whitney U of p+or against each other model on steps to walk and best
+    distance), written as table.csv and table.md, and the learning-curve figure."""
     threshold = profile(robot).walking_threshold if threshold is None else threshold
     table: dict[str, dict[str, Any]] = {}
+    raw: dict[str, tuple[list[float], list[float]]] = {}
     curves: Curves = {}
     best: Curves = {}
     for model in models:
@@ -229,13 +268,22 @@ def summarise_experiment(
         records = [walking_record(path, threshold) for path in progress]
         reached = [steps for steps, _ in records]
         row: dict[str, Any] = {
-            "steps_to_walk": confidence_interval(reached),
+            "steps_to_walk": describe(reached),
             "seeds_walking": int(np.isfinite(reached).sum()),
-            "best_distance": confidence_interval([best for _, best in records]),
+            "best_distance": describe([best for _, best in records]),
         }
         for metric in TABLE_METRICS:
-            row[metric] = confidence_interval([run[metric] for run in runs])
-        table[model] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in row.items()}
+            row[metric] = describe([run[metric] for run in runs])
+        raw[model] = (reached, [best for _, best in records])
+        table[model] = row
+    never = 2.0 * max(float(steps[-1]) for runs in curves.values() for steps, _ in runs)
+    if "p+or" in raw:
+        for model in models:
+            if model != "p+or":
+                table[model]["u_test_p"] = {
+                    "steps_to_walk": mann_whitney(raw["p+or"][0], raw[model][0], never),
+                    "best_distance": mann_whitney(raw["p+or"][1], raw[model][1], 0.0),
+                }
     figure = plot_learning_curves(curves, out / "learning_curves.png", threshold, best)
     _write_tables(out, table, threshold)
     summary = {
@@ -250,34 +298,45 @@ def summarise_experiment(
 
 
 def _write_tables(out: Path, table: dict[str, dict[str, Any]], threshold: float) -> None:
-    columns = ["steps_to_walk", "seeds_walking", "best_distance", *TABLE_METRICS]
+    columns = ["steps_to_walk", "best_distance", *TABLE_METRICS]
+    stats_ = ("median", "q25", "q75", "ci_low", "ci_high")
     with (out / "table.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["model", *[f"{c}_{p}" for c in columns for p in ("mean", "ci95")]])
+        header = ["model", "seeds_walking", *[f"{c}_{k}" for c in columns for k in stats_]]
+        writer.writerow([*header, "u_p_steps_to_walk", "u_p_best_distance"])
         for model, row in table.items():
-            cells = []
-            for c in columns:
-                value = row[c]
-                cells += value if isinstance(value, list) else [value, ""]
-            writer.writerow([model, *cells])
+            cells = [row[c][k] for c in columns for k in stats_]
+            tests = row.get("u_test_p", {})
+            u = [tests.get("steps_to_walk", ""), tests.get("best_distance", "")]
+            writer.writerow([model, row["seeds_walking"], *cells, *u])
     lines = [
-        f"Unassisted, 10-s episodes; walking = at least {threshold:g} m without a fall. Mean +- "
-        "95 % CI over the seeds (steps_to_walk over the seeds that walked). steps_to_walk and "
-        "best_distance (the farthest evaluation without a fall, best_policy.pt) come from the "
-        "learning curve; the other columns are medians over 20 perturbed starts of the best "
-        "policy (the final one where no evaluation kept one); in_band is the share of seeds "
-        "whose best policy is in the robot's gait band.",
+        f"Unassisted, 10-s episodes; walking = at least {threshold:g} m without a fall. Median "
+        "[interquartile range] (bootstrap 95 % interval of the median) over the seeds; "
+        "steps_to_walk over the seeds that walked. steps_to_walk and best_distance (the "
+        "farthest 5-start evaluation without a fall) come from the learning curve; the other "
+        "columns are medians over 20 perturbed starts of each seed's best policy (the final "
+        "one where no evaluation kept one); in_band is the share of seeds whose best policy is "
+        "in the robot's gait band. p (U) is the two-sided Mann-Whitney U p-value of p+or "
+        "against the model, on steps to walk (seeds that never walked count as twice the "
+        "budget) and on best distance.",
         "",
-        "| model | " + " | ".join(columns) + " |",
-        "|---" * (len(columns) + 1) + "|",
+        "| model | seeds walking | " + " | ".join(columns) + " | p (U), steps / best |",
+        "|---" * (len(columns) + 3) + "|",
     ]
     for model, row in table.items():
-        cells = [
-            f"{row[c][0]:.3g} +- {row[c][1]:.2g}" if isinstance(row[c], list) else str(row[c])
-            for c in columns
-        ]
-        lines.append(f"| {model} | " + " | ".join(cells) + " |")
+        cells = [_cell(row[c]) for c in columns]
+        tests = row.get("u_test_p")
+        u = f"{tests['steps_to_walk']:.2g} / {tests['best_distance']:.2g}" if tests else "-"
+        lines.append(f"| {model} | {row['seeds_walking']} | " + " | ".join(cells) + f" | {u} |")
     (out / "table.md").write_text("\n".join(lines) + "\n")
+
+
+def _cell(d: dict[str, float]) -> str:
+    if not d["n"]:
+        return "-"
+    return (
+        f"{d['median']:.3g} [{d['q25']:.3g}, {d['q75']:.3g}] ({d['ci_low']:.3g}-{d['ci_high']:.3g})"
+    )
 
 
 Curves = dict[str, list[tuple[np.ndarray, np.ndarray]]]
@@ -290,10 +349,11 @@ def plot_learning_curves(
     threshold: float | None = None,
     best: Curves | None = None,
 ) -> Path:
-    """Mean unassisted distance against training steps per model, with a 95 % CI band; with
-    `best`, a second panel of the same for the best evaluation without a fall so far (the
-    distance of best_policy.pt), which shows when each model first walks."""
-    panels = [(curves, "Mean learning curves (95 % confidence bands)")]
+    """Median unassisted distance against training steps per model, with a bootstrap 95 %
+    band of the median (the table's); with `best`, a second panel of the same for the best
+    evaluation without a fall so far (the distance of best_policy.pt), which shows when each
+    model first walks."""
+    panels = [(curves, "Median learning curves (bootstrap 95 % bands of the median)")]
     if best is not None:
         panels.append((best, "Best evaluation without a fall so far (best_policy.pt)"))
     fig = Figure(figsize=(7.5, 4.5 * len(panels)), layout="constrained")
@@ -302,11 +362,9 @@ def plot_learning_curves(
             length = min(len(steps) for steps, _ in runs)
             steps = runs[0][0][:length]
             values = np.array([distance[:length] for _, distance in runs])
-            bands = [confidence_interval(column) for column in values.T]
-            mean = np.array([m for m, _ in bands])
-            half = np.array([h for _, h in bands])
-            ax.plot(steps, mean, label=f"{model} ({len(runs)} seeds)")
-            ax.fill_between(steps, mean - half, mean + half, alpha=0.2)
+            low, high = bootstrap_median(values.T, resamples=2_000)
+            ax.plot(steps, np.median(values, axis=0), label=f"{model} ({len(runs)} seeds)")
+            ax.fill_between(steps, low, high, alpha=0.2)
         if threshold is not None:
             ax.axhline(threshold, color="0.5", ls="--", lw=0.8, label=f"walking ({threshold:g} m)")
         ax.set(xlabel="environment steps", ylabel="unassisted distance in 10 s [m]", title=title)
