@@ -138,11 +138,11 @@ def test_speed_and_step_terms():
     assert at_target == pytest.approx(1.0)  # 0.5 m/s over 0.01 s, no touchdown
     info = {"touchdown": True}
     terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, 0.2, False, info)
-    assert info["reward_step"] == pytest.approx(0.5)
+    assert info["reward_step"] == pytest.approx(1.0)
     terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.1, False, info)  # a step back
     assert info["reward_step"] == 0.0
     terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.25, False, info)  # 0.15 m: 3/4 of target
-    assert info["reward_step"] == pytest.approx(0.25)
+    assert info["reward_step"] == pytest.approx(0.5625)
     info = {"touchdown": False}
     assert terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.1, False, info) == pytest.approx(0.0)
     with pytest.raises(ValueError, match="target_step"):

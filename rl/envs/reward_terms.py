@@ -18,17 +18,19 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | foot at a touchdown included: over an episode these add up to `distance`          |
 | `speed`    | 1 - abs(v - v*) / v* of the hip's forward speed v over the step, floored at -1:  |
 |            | 1 at the target speed v*, 0 standing or at 2 v*, -1 walking back at v*          |
-| `step`     | at a touchdown, max(0, min(s, s*) / s* - 1/2) of the step length s (the stance   |
+| `step`     | at a touchdown, (min(max(s, 0), s*) / s*)^2 of the step length s (the stance     |
 |            | foot's jump, m) against the target s*; 0 on every other step                      |
 
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
 
-`speed` and `step` shape *how* the robot walks: at a fixed speed v*, paying each step
-min(s, s*) / s* - 1/2 is largest for steps of s* (shorter ones earn less per step, longer ones
-need fewer steps), so the cadence comes out as v* / s*. Steps shorter than s* / 2 earn nothing
-rather than a penalty: with one (down to -1 for a step back) the infant learnt to stand, since
-its first clumsy steps cost (README, "The infant's gait"). `speed` rises
+`speed` and `step` shape *how* the robot walks. At a fixed speed v the cadence is v / s, so
+paying each step (s / s*)^2 pays v s / s*^2 per second: more for longer steps up to s*, less
+beyond (fewer steps, each capped at 1), so the cadence comes out as v* / s*, and a shuffle of
+short steps earns little however fast it steps. No step is penalised: with a penalty for short
+and backward steps (min(s, s*) / s* - 1/2, floored at -1) the infant learnt to stand, since its
+first clumsy steps cost; paying only steps beyond s* / 2 left no gradient below that, and it
+shuffled in 4 cm steps (README, "The infant's gait"). `speed` rises
 linearly from standing, so that a learner that stands still is drawn towards walking (a Gaussian
 kernel about v* is nearly flat there, and policies trained with one stood: README), and falls
 again past v*, against scurrying. Their targets are the environment's `target_speed` and
@@ -195,7 +197,8 @@ class RewardTerms:
         r_step = 0.0
         if w_step and info["touchdown"]:
             s_target = self.target_step
-            r_step = w_step * max(0.0, min(advance, s_target) / s_target - 0.5)
+            ratio = min(max(advance, 0.0), s_target) / s_target
+            r_step = w_step * ratio * ratio
         self._prev_action = action
         self._prev_hip_x = hip_x
         self._prev_travel = travel
