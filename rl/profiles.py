@@ -176,6 +176,11 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 # With 10 % instead, seed 1 walked at best 4.4 m rather than 9.9 m (mujoco 4.0).
                 warmup=0.05,
                 walking_threshold=7.65,  # the virtual-gravity walker's (guidewalk baseline)
+                # Trained from one start, the learners' gaits held from that start only: with
+                # the evaluation's start noise, p+or's best policies (100k steps, DDPG and TD3)
+                # fell from all 5 starts in all but one evaluation on seeds 0-2. The
+                # virtual-gravity walker walks 7.65 m from all 20 of these starts.
+                env_kwargs={"reset_noise_scale": 0.02},
                 gait_band=GaitBand(
                     leg_length=1.0,
                     step_length=(0.8 * 0.5895, 1.2 * 0.5895),
