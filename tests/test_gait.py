@@ -106,7 +106,9 @@ def test_mirror_is_an_involution_that_fixes_a_symmetric_stance(env_id):
     env = gym.make(env_id, reset_noise_scale=0.0).unwrapped
     mirror = env.mirror()
     standing, _ = env.reset(seed=0)
-    assert np.array_equal(mirror.obs(standing), standing)  # the canonical symmetric state
+    # the canonical symmetric state: only the stance flags tell it from its mirror image
+    image = mirror.obs(standing)
+    assert np.array_equal(image[:-2], standing[:-2]) and image[-2:].tolist() == [0.0, 1.0]
     noisy = np.random.default_rng(0).normal(size=standing.shape).astype(np.float32)
     assert np.array_equal(mirror.obs(mirror.obs(noisy)), noisy)
     action = np.arange(env.action_space.shape[0], dtype=np.float32)

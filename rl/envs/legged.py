@@ -94,6 +94,9 @@ def _position_servos(root: ET.Element, description: RobotDescription, saturation
         actuator.insert(index, servo)
 
 
+_STANCE_FLAGS = ((1.0, 0.0), (0.0, 1.0))
+
+
 class LeggedEnv(WalkerEnv):
     r"""
     ## Description
@@ -116,8 +119,12 @@ class LeggedEnv(WalkerEnv):
     `Box(-inf, inf, (n,), float32)`, in order: qpos without the base's horizontal position
     (x for a planar base, x and y for a free one; a free base's orientation is MuJoCo's
     quaternion w x y z), qvel (a free base: world linear, body angular velocity), the gait
-    phase (theta1, theta2, dtheta1, dtheta2) of `rl.envs.gait_phase` (stance leg first), and the two
-    feet's contact flags (1.0 when the ground pushes on the foot, left first).
+    phase (theta1, theta2, dtheta1, dtheta2) of `rl.envs.gait_phase` (stance leg first), the
+    two feet's contact flags (1.0 when the ground pushes on the foot, left first), and which
+    leg the gait phase counts as stance (1.0 for it, 0.0 for the other, left first). The last
+    is what tells a policy, standing on both feet, which leg steps next: without it a
+    symmetric stance is its own mirror image, and a mirror-symmetric policy could only answer
+    it with a symmetric action, that is, never take the first step.
 
     ## Rewards
     As the compass's (`rl.envs.reward_terms`): chosen by `rewards={name: weight}` among `or`,
@@ -207,7 +214,7 @@ class LeggedEnv(WalkerEnv):
         self._root_nq = 7 if self._free else len(root)
         self._root_nv = 6 if self._free else len(root)
         model = mujoco.MjModel.from_xml_string(xml)
-        observation_size = model.nq - n_skip + model.nv + 6
+        observation_size = model.nq - n_skip + model.nv + 8
         super().__init__(
             xml,
             name=self.robot,
@@ -279,14 +286,15 @@ class LeggedEnv(WalkerEnv):
     def mirror(self) -> Mirror:
         """The left-right mirror of this environment's observation and action
         (`rl.envs.mirror`): joints onto their partners, the gait phase (stance first) onto
-        itself, the feet's contact flags swapped."""
+        itself, the feet's contact and stance flags swapped."""
         model = self.model
         qpos_perm, qpos_sign, qvel_perm, qvel_sign = joint_mirror(model)
         skip = self._n_skip
         nq, nv = model.nq - skip, model.nv
-        gait = nq + nv + np.array([0, 1, 2, 3, 5, 4])  # the phase stays, the contacts swap
+        # the phase (stance first) stays; the contacts and the stance flags swap
+        gait = nq + nv + np.array([0, 1, 2, 3, 5, 4, 7, 6])
         obs_perm = np.concatenate((qpos_perm[skip:] - skip, nq + qvel_perm, gait))
-        obs_sign = np.concatenate((qpos_sign[skip:], qvel_sign, np.ones(6)))
+        obs_sign = np.concatenate((qpos_sign[skip:], qvel_sign, np.ones(8)))
         dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]  # every actuator drives one joint
         actuator_of_dof = {int(d): a for a, d in enumerate(dofs)}
         act_perm = np.array([actuator_of_dof[int(qvel_perm[d])] for d in dofs])
@@ -296,7 +304,13 @@ class LeggedEnv(WalkerEnv):
     def _observation(self) -> NDArray[np.float32]:
         gait = self.gait
         return np.concatenate(
-            (self._observed_qpos, self._qvel, gait.state + gait.contacts), dtype=np.float32
+            (
+                self._observed_qpos,
+                self._qvel,
+                gait.state + gait.contacts,
+                _STANCE_FLAGS[gait.stance],
+            ),
+            dtype=np.float32,
         )
 
     # Episodes ------------------------------------------------------------------------------
