@@ -471,6 +471,19 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
+    """The TrainConfig of `experiment` and `bench learn`: `fields` and the learner options."""
+    from rl.learning.config import TrainConfig
+
+    return TrainConfig(
+        withdraw_steps=args.withdraw_steps,
+        distance_reward=args.distance_reward,
+        mirror=args.mirror,
+        ddpg=_ddpg(args),
+        **fields,
+    )
+
+
 def _ddpg(args: argparse.Namespace) -> DDPGConfig:
     """The learner of `train` and `experiment`: DDPG, or with --td3 TD3's refinements."""
     from rl.learning.ddpg import DDPGConfig
@@ -563,18 +576,10 @@ def _render_evaluation(result: dict[str, Any]) -> str:
 def _experiment(args: argparse.Namespace) -> dict[str, Any]:
     import sys
 
-    from rl.learning.config import TrainConfig
     from rl.learning.experiment import run_experiment
 
-    base = TrainConfig(
-        robot=args.robot,
-        steps=args.steps,
-        schedule=args.schedule,
-        withdraw_steps=args.withdraw_steps,
-        distance_reward=args.distance_reward,
-        mirror=args.mirror,
-        eval_every=args.eval_every,
-        ddpg=_ddpg(args),
+    base = _learner_config(
+        args, robot=args.robot, steps=args.steps, schedule=args.schedule, eval_every=args.eval_every
     )
     return run_experiment(
         base,
@@ -611,18 +616,14 @@ def _bench_learn(args: argparse.Namespace) -> dict[str, Any]:
     import sys
 
     from rl.faces.bench_learn import benchmark_learning
-    from rl.learning.config import TrainConfig
 
-    config = TrainConfig(
+    config = _learner_config(
+        args,
         robot=args.robot,
         reward=args.reward,
         parent=args.parent,
         schedule=args.schedule,
         steps=args.steps,
-        withdraw_steps=args.withdraw_steps,
-        distance_reward=args.distance_reward,
-        mirror=args.mirror,
-        ddpg=_ddpg(args),
     )
     return benchmark_learning(
         config, args.seeds, progress=lambda message: print(message, file=sys.stderr)
