@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from rl.learning.config import TrainConfig
-from rl.learning.evaluation import evaluate_policy, make_evaluation_env, summarise
+from rl.learning.evaluation import evaluate_policy, make_evaluation_env, selection_rank, summarise
 from rl.learning.trainer import Trainer
 from rl.profiles import profile
 
@@ -87,20 +87,18 @@ def _final(config: TrainConfig, policy: Callable[[np.ndarray], np.ndarray]) -> d
     try:
         rollouts = evaluate_policy(env, policy, FINAL_STARTS, seed=config.seed)
         band = config.profile().gait_band
-        return _figures(summarise(rollouts, _mass(config), band, env.unwrapped.episode_duration))
+        mass = _mass(config, env)
+        return _figures(summarise(rollouts, mass, band, env.unwrapped.episode_duration))
     finally:
         env.close()
 
 
-def _mass(config: TrainConfig) -> float:
+def _mass(config: TrainConfig, env: Any) -> float:
+    """The mass of the walker `env` was built from (the compass's is not the registry's)."""
     from controllers.parent import body_properties
     from rl.learning.config import env_description
 
-    env = make_evaluation_env(config)
-    try:
-        return body_properties(config.robot, env_description(env)).mass
-    finally:
-        env.close()
+    return body_properties(config.robot, env_description(env)).mass
 
 
 def _ours(config: TrainConfig) -> dict[str, Any]:
@@ -141,7 +139,7 @@ def _sb3_td3(config: TrainConfig) -> dict[str, Any]:
     )
     model.set_logger(Logger(folder=None, output_formats=[]))
     evaluation_env = make_evaluation_env(unassisted)
-    mass = _mass(unassisted)
+    mass = _mass(unassisted, evaluation_env)
     band = profile(config.robot).gait_band
     best: dict[str, Any] = {"rank": (-np.inf,), "params": None}
 
@@ -152,11 +150,7 @@ def _sb3_td3(config: TrainConfig) -> dict[str, Any]:
                     evaluation_env, _deterministic(model), SELECTION_STARTS, config.seed + 10_000
                 )
                 s = summarise(rollouts, mass, band, evaluation_env.unwrapped.episode_duration)
-                rank = (
-                    (-np.inf,)
-                    if s["falls"] == s["episodes"]
-                    else (s["success_rate"], -len(s.get("failed", ())), s["distance_10s"])
-                )
+                rank = selection_rank(s)
                 if rank > best["rank"]:
                     params = model.policy.state_dict()
                     best["rank"] = rank

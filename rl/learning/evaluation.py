@@ -47,6 +47,7 @@ __all__ = [
     "evaluate_run",
     "gait_figures",
     "rollout",
+    "selection_rank",
     "summarise",
 ]
 
@@ -211,6 +212,15 @@ def summarise(
         summary.update(band_verdict(summary, band))
     summary["per_episode"] = episodes
     return summary
+
+
+def selection_rank(summary: dict[str, Any]) -> tuple[float, ...]:
+    """How a `summarise` result ranks for keeping a best policy: success rate, then the gait
+    band's criteria met (none without a band), then the median distance; a policy that falls
+    from every start ranks below all others."""
+    if summary["falls"] == summary["episodes"]:
+        return (-math.inf,)
+    return (summary["success_rate"], -len(summary.get("failed", ())), summary["distance_10s"])
 
 
 def band_verdict(summary: dict[str, Any], band: GaitBand) -> dict[str, Any]:

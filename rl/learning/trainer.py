@@ -27,7 +27,13 @@ from controllers.parent import ParentSystem, body_properties, tune_parent
 from controllers.schedules import Schedule, make_schedule
 from rl.learning.config import TrainConfig, env_description, make_env
 from rl.learning.ddpg import DDPG
-from rl.learning.evaluation import Rollout, evaluate_policy, make_evaluation_env, summarise
+from rl.learning.evaluation import (
+    Rollout,
+    evaluate_policy,
+    make_evaluation_env,
+    selection_rank,
+    summarise,
+)
 from rl.learning.run_dir import CheckpointError, RunDir
 
 __all__ = ["Trainer", "parent_system", "train"]
@@ -167,22 +173,14 @@ class Trainer:
             "steps_per_s": steps_per_s,
             "wall_time": self.wall_time,
         }
-        if self._rank(evaluation) > self.best:
-            self.best = self._rank(evaluation)
+        rank = selection_rank(evaluation)
+        if rank > self.best:
+            self.best = rank
             self.agent.save(self.run_dir.policy_path(best=True))
         self.run_dir.append_progress(row)
         self.run_dir.write_schedule_log(record.to_dict() for record in self.schedule.log)
         self._log_scalars(row)
         return row
-
-    def _rank(self, evaluation: dict[str, Any]) -> tuple[float, ...]:
-        """How an evaluation ranks for best_policy.pt: success rate, then the gait band's
-        criteria met (none without a band), then the median distance; a policy that falls
-        from every start is never kept."""
-        if evaluation["falls"] == evaluation["episodes"]:
-            return (-np.inf,)
-        failed = len(evaluation.get("failed", ()))
-        return (evaluation["success_rate"], -failed, evaluation["distance_10s"])
 
     def evaluate(self, assistance: np.ndarray | None, episodes: int | None = None) -> dict:
         """Deterministic rollouts on the evaluation environment, unassisted unless
