@@ -12,7 +12,7 @@ wing (simulation, learning, faces) may read them.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -52,7 +52,13 @@ class GaitBand:
     step_period: tuple[float, float] | None = None
     """Step period (s)."""
     max_symmetry: float | None = None
-    """Largest step-length and step-time symmetry index."""
+    """Largest step-length and step-time symmetry index (and, with `step_width`, lateral)."""
+    step_width: tuple[float, float] | None = None
+    """Lateral distance between consecutive landings (m), in 3D."""
+    max_heading_drift: float | None = None
+    """Largest change of the pelvis's heading over an episode (rad), in 3D."""
+    min_upright: float | None = None
+    """Smallest share of time with the torso upright (`rl.learning.evaluation.UPRIGHT_TILT`)."""
     min_success: float = 0.9
     """Share of starts that walk the whole episode without a fall and cover `min_distance`."""
     min_distance: float = 1.0
@@ -143,7 +149,49 @@ _TODDLER = GaitBand(
     "0.25-0.8 m/s); Dusing & Thorpe 2007 (0.82 +- 0.25 m/s at the youngest ages, step length "
     "about half the leg length); symmetry within 0.15 as in adults' clinical norms",
 )
+_TODDLER_3D = replace(
+    _TODDLER,
+    step_width=(0.08, 0.15),
+    max_heading_drift=0.3,
+    min_upright=0.9,
+    sources=_TODDLER.sources + "; step width: toddlers' base of support of 9-15 cm, 8.8 cm at "
+    "the youngest ages (Dusing & Thorpe 2007); a straight heading and an upright torso, as the "
+    "paper's walk",
+)
 _INFANT_LEGS = Legs(("left_thigh", "right_thigh"), (("left_foot",), ("right_foot",)))
+
+_INFANT_PLANAR = RobotProfile(
+    "infant-planar",
+    "guidewalk/InfantPlanar-v0",
+    "rl.envs.legged:InfantPlanarEnv",
+    legs=_INFANT_LEGS,
+    # Measured on the infant (p+or, help withdrawn linearly over the first 50k of
+    # 500k steps, buffer emptied then, seeds 0-2): the farthest unassisted
+    # evaluations without a fall went 4.83, 7.50 and 14.31 m with "progress",
+    # against 6.70, 2.44 and 2.17 m with "final" (README, "The infant's legs").
+    distance_reward="none",
+    gait_rewards={"speed": 0.05, "step": 1.0},
+    env_kwargs={
+        "reset_noise_scale": 0.02,
+        "reward_targets": {"target_speed": 0.45, "target_step": 0.18},
+    },
+    mirror=True,
+    gait_band=_TODDLER,
+    curriculum=_WITHDRAW_WITHIN_BUDGET,
+    # The helped transitions' next states carry the parent's forces: an off-policy
+    # critic replaying them goes on predicting help that is gone. With the
+    # 1M-transition buffer kept (p+or, linear 50k, seed 0), unassisted training
+    # episodes lasted 50-130 steps for the next 130k steps; emptied, 300-800
+    # within 40k.
+    refill=5_000,
+)
+_INFANT_3D = replace(
+    _INFANT_PLANAR,
+    robot="infant",
+    env_id="guidewalk/Infant-v0",
+    entry_point="rl.envs.legged:InfantEnv",
+    gait_band=_TODDLER_3D,
+)
 
 PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
     {
@@ -190,36 +238,18 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                     "step length 0.5895 m and period 0.7485 s",
                 ),
             ),
-            RobotProfile(
-                "infant-planar",
-                "guidewalk/InfantPlanar-v0",
-                "rl.envs.legged:InfantPlanarEnv",
-                legs=_INFANT_LEGS,
-                # Measured on the infant (p+or, help withdrawn linearly over the first 50k of
-                # 500k steps, buffer emptied then, seeds 0-2): the farthest unassisted
-                # evaluations without a fall went 4.83, 7.50 and 14.31 m with "progress",
-                # against 6.70, 2.44 and 2.17 m with "final" (README, "The infant's legs").
-                distance_reward="none",
-                gait_rewards={"speed": 0.05, "step": 1.0},
-                env_kwargs={
-                    "reset_noise_scale": 0.02,
-                    "reward_targets": {"target_speed": 0.45, "target_step": 0.18},
-                },
-                mirror=True,
-                gait_band=_TODDLER,
-                curriculum=_WITHDRAW_WITHIN_BUDGET,
-                # The helped transitions' next states carry the parent's forces: an off-policy
-                # critic replaying them goes on predicting help that is gone. With the
-                # 1M-transition buffer kept (p+or, linear 50k, seed 0), unassisted training
-                # episodes lasted 50-130 steps for the next 130k steps; emptied, 300-800
-                # within 40k.
-                refill=5_000,
-            ),
-            RobotProfile(
-                "infant",
-                "guidewalk/Infant-v0",
-                "rl.envs.legged:InfantEnv",
-                legs=_INFANT_LEGS,
+            _INFANT_PLANAR,
+            # In 3D the infant learns as in the plane; what it adds is judged by the band.
+            _INFANT_3D,
+            replace(
+                _INFANT_3D,
+                robot="mimo",
+                env_id="guidewalk/MIMo-v0",
+                entry_point="rl.envs.legged:MIMoEnv",
+                legs=Legs(
+                    ("left_upper_leg", "right_upper_leg"),
+                    (("left_foot", "left_toes"), ("right_foot", "right_toes")),
+                ),
             ),
             RobotProfile(
                 "bolt",
@@ -227,15 +257,6 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 "rl.envs.legged:BoltEnv",
                 legs=Legs(
                     ("FL_UPPER_LEG", "FR_UPPER_LEG"), (("geom:left_foot",), ("geom:right_foot",))
-                ),
-            ),
-            RobotProfile(
-                "mimo",
-                "guidewalk/MIMo-v0",
-                "rl.envs.legged:MIMoEnv",
-                legs=Legs(
-                    ("left_upper_leg", "right_upper_leg"),
-                    (("left_foot", "left_toes"), ("right_foot", "right_toes")),
                 ),
             ),
         )

@@ -11,6 +11,7 @@ import pytest
 import guidewalk
 import rl  # noqa: F401
 from controllers.assistance import BodyState, Push
+from rl.envs.gait_phase import GaitPhase
 from rl.envs.reward_terms import RewardTerms
 from rl.learning.evaluation import Rollout, band_verdict, evaluate_policy, summarise
 from rl.profiles import PROFILES, GaitBand
@@ -57,6 +58,47 @@ def test_a_limp_fails_the_symmetry_criterion():
     result = summarise([limp] * 20, mass=10.9, band=TODDLER, full_duration=10.0)
     assert result["symmetry_index_length"] == pytest.approx(2 * 0.18 / 0.34)
     assert result["failed"] == ["length_symmetry"]
+
+
+def walk_3d(widths: tuple[float, float], drift: float = 0.05, upright: float = 1.0) -> Rollout:
+    """A toddler's walk in 3D: the left foot lands widths[0] m left of the pelvis, the right
+    one widths[1] m right of it."""
+    touchdowns = [
+        Touchdown(0.4 * k, k % 2, 0.18 * k, widths[0] if k % 2 == 0 else -widths[1], 0.0)
+        for k in range(1, 26)
+    ]
+    return Rollout(
+        distance=4.5, duration=10.0, touchdowns=touchdowns, heading_drift=drift, upright=upright
+    )
+
+
+def test_a_straight_upright_3d_walk_is_in_the_3d_band():
+    band = PROFILES["infant"].gait_band
+    result = summarise([walk_3d((0.05, 0.05))] * 20, mass=10.9, band=band, full_duration=10.0)
+    assert result["step_width"] == pytest.approx(0.1)
+    assert result["symmetry_index_lateral"] == 0.0 and result["in_band"]
+
+
+def test_a_3d_walk_that_turns_leans_and_splays_fails_by_name():
+    band = PROFILES["infant"].gait_band
+    # the right foot lands twice as far out as the left: SI 2 (0.08 - 0.04) / 0.12
+    splayed = summarise([walk_3d((0.04, 0.08))] * 20, mass=10.9, band=band, full_duration=10.0)
+    assert splayed["symmetry_index_lateral"] == pytest.approx(2 / 3)
+    assert splayed["step_width"] == pytest.approx(0.12)
+    assert splayed["failed"] == ["lateral_symmetry"]
+    crooked = walk_3d((0.02, 0.02), drift=0.5, upright=0.6)
+    result = summarise([crooked] * 20, mass=10.9, band=band, full_duration=10.0)
+    assert result["failed"] == ["step_width", "heading_drift", "upright"]
+
+
+def test_a_rollout_measures_heading_and_uprightness():
+    env = gym.make("guidewalk/Infant-v0", reset_noise_scale=0.0)
+    env.unwrapped.model.opt.gravity[:] = 0.0  # nothing moves: straight and upright throughout
+    (still,) = evaluate_policy(env, lambda obs: np.zeros(12), 1)
+    assert still.upright == 1.0 and still.heading_drift == pytest.approx(0.0, abs=1e-9)
+    env.unwrapped.model.opt.gravity[:] = (0.0, 0.0, -9.81)
+    (fall,) = evaluate_policy(env, lambda obs: np.zeros(12), 1)
+    assert fall.fell and 0.0 < fall.upright < 1.0  # the limp infant topples
 
 
 def test_a_band_needs_a_leg_length():
@@ -151,6 +193,40 @@ def test_speed_and_step_terms():
         RewardTerms(None, target_step=0.0)
 
 
+def test_swing_term_charges_a_patter_and_pays_a_swing():
+    terms = RewardTerms({"swing": 1.0}, target_swing=0.2)
+    terms.reset((0.0, 0.0, 0.0, 0.0), 0.0)
+    rewards = []
+    for swing_time in (0.0, 0.01, 0.2, 0.3, 1.0):
+        info = {"touchdown": True, "swing_time": swing_time}
+        terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, 0.0, False, info)
+        rewards.append(info["reward_swing"])
+    assert rewards == pytest.approx([-1.0, -0.95, 0.0, 0.5, 1.0])  # capped at 2 t*
+    info = {"touchdown": False, "swing_time": 0.0}
+    assert terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, 0.0, False, info) == 0.0
+    with pytest.raises(ValueError, match="target_swing"):
+        RewardTerms(None, target_swing=-0.1)
+
+
+def test_a_touchdown_counts_how_long_its_foot_swung():
+    env = gym.make("guidewalk/InfantPlanar-v0", reset_noise_scale=0.0).unwrapped
+    env.reset(seed=0)
+    gait = GaitPhase(env.model)
+    sensors = gait.sensors(env.data).copy()
+    feet = gait._feet
+
+    def feel(left: bool, right: bool) -> bool:
+        sensors[feet[0]], sensors[feet[1]] = float(left), float(right)
+        return gait.update(sensors)
+
+    sensors[feet[0]] = sensors[feet[1]] = 1.0
+    gait.reset(sensors, stance=0)
+    assert [feel(True, False) for _ in range(7)] == [False] * 7  # the right foot swings
+    assert feel(True, True) and gait.stance == 1 and gait.swing_updates == 7
+    assert not feel(False, True) and feel(True, True)  # the left foot chatters: one update off
+    assert gait.stance == 0 and gait.swing_updates == 1 and gait.airborne == [0, 0]
+
+
 def test_position_mode_holds_the_standing_posture_with_servos():
     env = gym.make("guidewalk/InfantPlanar-v0", action_mode="position", reset_noise_scale=0.0)
     model = env.unwrapped.model
@@ -178,3 +254,15 @@ def test_evaluate_command_reports_the_band(tmp_path, capsys):
     assert "outside the gait band" in capsys.readouterr().out
     for bad in (["--episodes", "0"], ["--push", "-2"]):
         assert guidewalk.main(["evaluate", str(tmp_path), *bad]) == 2
+
+
+def test_evaluate_shows_the_lateral_figures_in_3d():
+    from rl.faces.cli import _render_evaluation
+
+    band = PROFILES["infant"].gait_band
+    result = summarise([walk_3d((0.05, 0.05))] * 3, mass=10.9, band=band, full_duration=10.0)
+    result.update(run="RUN", policy="best_policy.pt", push=0.0, robot="infant")
+    table = _render_evaluation(result)
+    assert "width m" in table and "yaw rad" in table and "in the gait band" in table
+    result["robot"] = "infant-planar"
+    assert "width m" not in _render_evaluation(result)

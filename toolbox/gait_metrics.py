@@ -1,7 +1,8 @@
 """Gait metrics of a walk, from its heel strikes and its mechanical work.
 
 These are what `guidewalk evaluate` reports next to distance and speed: whether left and right
-steps match (Yu et al.'s symmetry index), how regular the step period is, and how much work the
+steps match (Yu et al.'s symmetry index), how regular the step period is, how wide the base of
+support is and whether the feet land as far out on either side (in 3D), and how much work the
 gait costs per weight and distance (the cost of transport).
 """
 
@@ -18,11 +19,14 @@ __all__ = ["Touchdown", "cost_of_transport", "step_metrics", "symmetry_index"]
 
 @dataclass(frozen=True)
 class Touchdown:
-    """A heel strike: when, which leg (0 or 1) landed, and where its foot landed (x, m)."""
+    """A heel strike: when, which leg (0 or 1) landed, and where its foot landed (x, m); in 3D
+    also the foot's and the pelvis's lateral position then (y, m)."""
 
     time: float
     leg: int
     foot_x: float
+    foot_y: float = 0.0
+    pelvis_y: float = 0.0
 
 
 def symmetry_index(left: float, right: float) -> float:
@@ -36,16 +40,25 @@ def symmetry_index(left: float, right: float) -> float:
 def step_metrics(touchdowns: Sequence[Touchdown]) -> dict[str, float]:
     """Step lengths and times per landing leg, their symmetry indices, and the step period's
     coefficient of variation (std / mean). A step is the interval between two consecutive heel
-    strikes, credited to the leg that lands at its end; NaN where a leg never completed one."""
+    strikes, credited to the leg that lands at its end; NaN where a leg never completed one.
+
+    In 3D: the step width, the mean lateral distance between consecutive landings (Dusing &
+    Thorpe 2007's base of support), and the symmetry index of the feet's lateral distance from
+    the pelvis at landing, left against right (0 in the plane, where both are 0)."""
     lengths: dict[int, list[float]] = {0: [], 1: []}
     times: dict[int, list[float]] = {0: [], 1: []}
+    widths: list[float] = []
     for previous, current in itertools.pairwise(touchdowns):
         lengths[current.leg].append(current.foot_x - previous.foot_x)
         times[current.leg].append(current.time - previous.time)
+        widths.append(abs(current.foot_y - previous.foot_y))
+    offsets: dict[int, list[float]] = {0: [], 1: []}
+    for touchdown in touchdowns:
+        offsets[touchdown.leg].append(abs(touchdown.foot_y - touchdown.pelvis_y))
     all_times = times[0] + times[1]
     mean = {
         key: {leg: _mean(v) for leg, v in table.items()}
-        for key, table in (("length", lengths), ("time", times))
+        for key, table in (("length", lengths), ("time", times), ("offset", offsets))
     }
     return {
         "steps": len(all_times),
@@ -55,6 +68,8 @@ def step_metrics(touchdowns: Sequence[Touchdown]) -> dict[str, float]:
         "step_time_right": mean["time"][1],
         "symmetry_index_length": symmetry_index(mean["length"][0], mean["length"][1]),
         "symmetry_index_time": symmetry_index(mean["time"][0], mean["time"][1]),
+        "step_width": _mean(widths),
+        "symmetry_index_lateral": symmetry_index(mean["offset"][0], mean["offset"][1]),
         "step_period_cv": (
             float(np.std(all_times) / np.mean(all_times)) if len(all_times) >= 2 else float("nan")
         ),

@@ -8,7 +8,9 @@ those of the same angles, computed from the points' velocities (no finite differ
 
 Stance is the leg whose foot touches the ground. When both feet touch, or neither, the previous
 assignment is kept, except at the swing foot's touch-down (it touches now and did not at the
-previous update), where the legs swap, as at the compass walker's heel strike.
+previous update), where the legs swap, as at the compass walker's heel strike. Each foot's time
+off the ground is counted in updates, so that a touch-down says how long its swing lasted
+(`swing_updates`): a foot that chatters on the ground "steps" with swings of one update.
 
 Everything is read from sensors that `add_gait_sensors` writes into the model's MJCF, in one
 read: world positions and velocities of the points (frame sensors), and foot contact (touch
@@ -105,9 +107,11 @@ class GaitPhase:
         "_adr",
         "_count",
         "_feet",
+        "airborne",
         "contacts",
         "stance",
         "state",
+        "swing_updates",
         "touchdowns",
         "values",
     )
@@ -134,6 +138,11 @@ class GaitPhase:
         self.state: State = (0.0, 0.0, 0.0, 0.0)
         self.values: list[float] = [0.0] * self._count
         self.touchdowns = 0
+        self.airborne = [0, 0]
+        """Per foot, the updates since it last touched the ground (0 while it touches)."""
+        self.swing_updates = 0
+        """At the last touch-down, the updates its foot had been off the ground (0 if it had
+        not left it: a swap because the stance foot lifted)."""
 
     def state_dict(self) -> dict[str, Any]:
         return {
@@ -142,6 +151,8 @@ class GaitPhase:
             "state": list(self.state),
             "values": list(self.values),
             "touchdowns": self.touchdowns,
+            "airborne": list(self.airborne),
+            "swing_updates": self.swing_updates,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -149,6 +160,8 @@ class GaitPhase:
         self.contacts = tuple(state["contacts"])
         self.state = tuple(state["state"])
         self.values = list(state["values"])
+        self.airborne = list(state["airborne"])
+        self.swing_updates = int(state["swing_updates"])
 
     def sensors(self, data: mujoco.MjData) -> NDArray[np.float64]:
         """The view of `data.sensordata` that `reset` and `update` read: take it once per
@@ -160,8 +173,10 @@ class GaitPhase:
         evaluated (mj_forward does)."""
         self.stance = stance
         self.touchdowns = 0
+        self.swing_updates = 0
         self.values = sensors.tolist()
         self.contacts = self._contacts()
+        self.airborne = [0 if touches else 1 for touches in self.contacts]
         self.state = self._angles()
         return self.state
 
@@ -186,6 +201,9 @@ class GaitPhase:
         if swapped:
             self.stance = swing
             self.touchdowns += 1
+            self.swing_updates = self.airborne[swing]
+        air = self.airborne
+        self.airborne = [0 if contacts[0] else air[0] + 1, 0 if contacts[1] else air[1] + 1]
         self.contacts = contacts
         self.state = self._angles()
         return swapped

@@ -128,13 +128,14 @@ class LeggedEnv(WalkerEnv):
 
     ## Rewards
     As the compass's (`rl.envs.reward_terms`): chosen by `rewards={name: weight}` among `or`,
-    `for`, `alive`, `fall`, `jerk`, `energy`, `distance`, `progress`, `speed` and `step`;
-    default Harnack et al.'s weights; `reward_targets` sets the targets of `speed` and `step`
-    (`target_speed`, `target_step`). `or` reads the gait phase's (theta1,
-    theta2, dtheta1, dtheta2), `for` the base's x, `energy` the sum of absolute normalised
-    torques, `distance` the stance foot's travel at the last step, `progress` its travel in
-    each step, `speed` the base's forward speed against a target, `step` each step's length
-    against a target.
+    `for`, `alive`, `fall`, `jerk`, `energy`, `distance`, `progress`, `speed`, `step` and
+    `swing`; default Harnack et al.'s weights; `reward_targets` sets the targets of `speed`,
+    `step` and `swing` (`target_speed`, `target_step`, `target_swing`). `or` reads the gait
+    phase's (theta1, theta2, dtheta1, dtheta2), `for` the base's x, `energy` the sum of
+    absolute normalised torques, `distance` the stance foot's travel at the last step,
+    `progress` its travel in each step, `speed` the base's forward speed against a target,
+    `step` each step's length against a target, `swing` how long the landing foot was off the
+    ground against a target.
 
     ## Starting State
     The registry's standing configuration (the description's posture, base upright, feet on the
@@ -151,7 +152,8 @@ class LeggedEnv(WalkerEnv):
 
     ## Info
     Every step: `theta1`, `theta2`, `dtheta1`, `dtheta2`, `stance` (0 left, 1 right),
-    `touchdown`, `x_position` (base), `unstable`, `reward_*`.
+    `touchdown`, `swing_time` (at a touchdown, the seconds its foot was off the ground, else
+    0), `x_position` (base), `unstable`, `reward_*`.
 
     ## Assistance
     `assistance` (or `set_assistance`) takes an `controllers.assistance.Assistance`, whose wrench is

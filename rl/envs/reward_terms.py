@@ -20,6 +20,9 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | 1 at the target speed v*, 0 standing or at 2 v*, -1 walking back at v*          |
 | `step`     | at a touchdown, (min(max(s, 0), s*) / s*)^2 of the step length s (the stance     |
 |            | foot's jump, m) against the target s*; 0 on every other step                      |
+| `swing`    | at a touchdown, min(t, 2 t*) / t* - 1 of the time t the landing foot was off the |
+|            | ground against the target t*: -1 for a foot that never left it, 0 at t*, at most |
+|            | +1; 0 on every other step                                                        |
 
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
@@ -35,6 +38,11 @@ linearly from standing, so that a learner that stands still is drawn towards wal
 kernel about v* is nearly flat there, and policies trained with one stood: README), and falls
 again past v*, against scurrying. Their targets are the environment's `target_speed` and
 `target_step`.
+
+`swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
+little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds
+in the band, README); a touchdown after a swing shorter than t* costs, in proportion, and one
+after a swing of up to 2 t* earns, as the feet-air-time term of Rudin et al. 2021 (legged_gym).
 
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
@@ -63,6 +71,7 @@ TERMS: tuple[str, ...] = (
     "progress",
     "speed",
     "step",
+    "swing",
 )
 HARNACK_WEIGHTS: dict[str, float] = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
 
@@ -98,6 +107,7 @@ class RewardTerms:
         "keys",
         "target_speed",
         "target_step",
+        "target_swing",
         "weights",
     )
 
@@ -109,17 +119,20 @@ class RewardTerms:
         dt: float = 0.01,
         target_speed: float = 0.5,
         target_step: float = 0.2,
+        target_swing: float = 0.2,
     ) -> None:
         for label, value in (
             ("dt", dt),
             ("target_speed", target_speed),
             ("target_step", target_step),
+            ("target_swing", target_swing),
         ):
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{label} must be positive and finite, got {value}")
         self.dt = float(dt)
         self.target_speed = float(target_speed)
         self.target_step = float(target_step)
+        self.target_swing = float(target_swing)
         self.weights = check_weights(weights)
         self._orthant = OrthantReward(automaton)
         self.keys = tuple(f"reward_{name}" for name in TERMS)
@@ -172,15 +185,26 @@ class RewardTerms:
         """One step: `action` the clipped normalised action, `effort` the sum of absolute
         normalised torques, `travel` the stance foot's forward travel since the start, `ended`
         whether this is the episode's last step; the terms go into `info` (one dict per step,
-        not a second one to merge; `info["touchdown"]` is read for the step term)."""
+        not a second one to merge; `info["touchdown"]` is read for the step and swing terms,
+        `info["swing_time"]` for the swing term)."""
         prev = self._prev_action
         jerk = 0.0
         if prev is not None:
             for a, b in zip(action, prev, strict=True):
                 jerk += (a - b) * (a - b)
-        w_or, w_for, w_alive, w_fall, w_jerk, w_energy, w_distance, w_progress, w_speed, w_step = (
-            self._w
-        )
+        (
+            w_or,
+            w_for,
+            w_alive,
+            w_fall,
+            w_jerk,
+            w_energy,
+            w_distance,
+            w_progress,
+            w_speed,
+            w_step,
+            w_swing,
+        ) = self._w
         r_or = w_or * self._orthant(state)
         r_for = w_for * forward_reward(hip_x, self._prev_hip_x)
         r_alive = 0.0 if fell else w_alive
@@ -199,6 +223,10 @@ class RewardTerms:
             s_target = self.target_step
             ratio = min(max(advance, 0.0), s_target) / s_target
             r_step = w_step * ratio * ratio
+        r_swing = 0.0
+        if w_swing and info["touchdown"]:
+            t_target = self.target_swing
+            r_swing = w_swing * (min(info["swing_time"], 2.0 * t_target) / t_target - 1.0)
         self._prev_action = action
         self._prev_hip_x = hip_x
         self._prev_travel = travel
@@ -212,6 +240,7 @@ class RewardTerms:
         info["reward_progress"] = r_progress
         info["reward_speed"] = r_speed
         info["reward_step"] = r_step
+        info["reward_swing"] = r_swing
         return (
             r_or
             + r_for
@@ -223,4 +252,5 @@ class RewardTerms:
             + r_progress
             + r_speed
             + r_step
+            + r_swing
         )

@@ -303,6 +303,7 @@ class WalkerEnv(MujocoEnv):
             "dtheta2": dtheta2,
             "stance": self.gait.stance,
             "touchdown": touchdown,
+            "swing_time": self.gait.swing_updates * self.dt if touchdown else 0.0,
             "x_position": hip_x,
             "unstable": False,
         }

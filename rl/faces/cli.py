@@ -547,17 +547,29 @@ _EPISODE_COLUMNS = (
     ("double_support", "DS", "{:.2f}"),
     ("cost_of_transport", "CoT", "{:.2f}"),
 )
+_3D_COLUMNS = (
+    ("step_width", "width m", "{:.3f}"),
+    ("symmetry_index_lateral", "SI lat", "{:.2f}"),
+    ("heading_drift", "yaw rad", "{:.2f}"),
+    ("upright", "upright", "{:.2f}"),
+)
 
 
 def _render_evaluation(result: dict[str, Any]) -> str:
-    """Every episode as a row, then the medians and the gait band's verdict."""
-    header = ["#", *(label for _, label, _ in _EPISODE_COLUMNS)]
+    """Every episode as a row, then the medians and the gait band's verdict; the lateral
+    figures for a robot whose band judges them (3D)."""
+    from rl.profiles import profile
+
+    episodes = result["per_episode"]
+    columns = _EPISODE_COLUMNS
+    band = profile(result["robot"]).gait_band
+    if band is not None and band.step_width is not None:
+        columns += _3D_COLUMNS
+    header = ["#", *(label for _, label, _ in columns)]
     rows = [header]
-    for k, episode in enumerate(result["per_episode"]):
-        rows.append([str(k), *(f.format(episode[key]) for key, _, f in _EPISODE_COLUMNS)])
-    rows.append(
-        ["med", "", *(f.format(result[key]) for key, _, f in _EPISODE_COLUMNS if key != "fell")]
-    )
+    for k, episode in enumerate(episodes):
+        rows.append([str(k), *(f.format(episode[key]) for key, _, f in columns)])
+    rows.append(["med", "", *(f.format(result[key]) for key, _, f in columns if key != "fell")])
     widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
     lines = [
         f"{result['run']} ({result['policy']}), {result['episodes']} perturbed starts"

@@ -4,18 +4,24 @@ A rollout records, beside the return, every heel strike (time, landing leg, wher
 landed), the control steps with both feet on the ground, and the mechanical work of the
 actuators. Per episode that gives (`gait_figures`):
 
-| figure              | what                                              | source                 |
-| ------------------- | ------------------------------------------------- | ---------------------- |
-| `distance`, `speed` | stance-foot travel (m) in the episode, over time  |                        |
-| `cadence`           | heel strikes per second                           | Badaly & Adolph 2008   |
-| `step_length`       | mean distance between consecutive landings (m)    | Badaly & Adolph 2008   |
-| `step_length_ratio` | step length over leg length                       | Dusing & Thorpe 2007   |
-| `froude`            | v^2 / (g L): dynamic similarity of walks          | Alexander 1989         |
-| `double_support`    | share of time with both feet on the ground        | Sutherland et al. 1980 |
-| `symmetry_index_*`  | 2 abs(L - R) / (L + R) of step length and time    | Robinson et al. 1987   |
-| `step_period_cv`    | std / mean of the step period                     | Hausdorff 2005         |
-| `cost_of_transport` | actuator work / (m g d)                           | Tucker 1975            |
-| `success`           | 10 s without a fall, at least the band's distance |                        |
+| figure               | what                                             | source                 |
+| -------------------- | ------------------------------------------------ | ---------------------- |
+| `distance`, `speed`  | stance-foot travel (m) in the episode, over time |                        |
+| `cadence`            | heel strikes per second                          | Badaly & Adolph 2008   |
+| `step_length`        | mean distance between consecutive landings (m)   | Badaly & Adolph 2008   |
+| `step_length_ratio`  | step length over leg length                      | Dusing & Thorpe 2007   |
+| `froude`             | v^2 / (g L): dynamic similarity of walks         | Alexander 1989         |
+| `double_support`     | share of time with both feet on the ground       | Sutherland et al. 1980 |
+| `symmetry_index_*`   | 2 abs(L - R) / (L + R) of step length and time,  | Robinson et al. 1987   |
+|                      | and (3D) of the feet's lateral distance from the |                        |
+|                      | pelvis at landing (`_lateral`)                   |                        |
+| `step_period_cv`     | std / mean of the step period                    | Hausdorff 2005         |
+| `step_width`         | mean lateral distance of consecutive landings (m)| Dusing & Thorpe 2007   |
+| `heading_drift`      | abs of the pelvis's yaw change (rad)             |                        |
+| `upright`            | share of time with the pelvis (the torso is fixed|                        |
+|                      | to it) within UPRIGHT_TILT of the vertical       |                        |
+| `cost_of_transport`  | actuator work / (m g d)                          | Tucker 1975            |
+| `success`            | 10 s without a fall, at least the band's distance|                        |
 
 `summarise` gives their medians over the episodes and, with a robot's gait band
 (`rl.profiles.GaitBand`), the verdict: which criteria the median episode fails.
@@ -56,6 +62,8 @@ Policy = Callable[[np.ndarray], np.ndarray]
 
 PUSH_WINDOW = (2.0, 8.0)
 """When (s) `evaluate_policy`'s push comes, drawn uniformly per episode."""
+UPRIGHT_TILT = 0.3
+"""Tilt (rad) of the pelvis's z axis from the world's within which the torso counts as upright."""
 
 
 @dataclass
@@ -75,6 +83,10 @@ class Rollout:
     touchdowns: list[Touchdown] = field(default_factory=list)
     double_support: float = 0.0
     """Share of control steps that ended with both feet on the ground."""
+    heading_drift: float = 0.0
+    """abs of the pelvis's yaw change over the episode, unwrapped (rad)."""
+    upright: float = 0.0
+    """Share of control steps that ended with the pelvis tilted less than UPRIGHT_TILT."""
 
     @property
     def mean_speed(self) -> float:
@@ -88,7 +100,9 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     result = Rollout()
     done = False
     info: dict[str, Any] = {}
-    steps = both = 0
+    steps = both = upright = 0
+    yaw, turned = _yaw(base), 0.0
+    cos_upright = math.cos(UPRIGHT_TILT)
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         result.episode_return += float(reward)
@@ -96,10 +110,17 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
         result.work += float(np.abs(data.actuator_force * data.actuator_velocity).sum()) * base.dt
         steps += 1
         both += all(base.gait.contacts)
+        pelvis = base.body_state()
+        upright += pelvis.rotation[2, 2] > cos_upright
+        new_yaw = _yaw(base, pelvis.rotation)
+        turned += math.remainder(new_yaw - yaw, math.tau)
+        yaw = new_yaw
         if info["touchdown"]:
             stance = info["stance"]
-            foot_x = base.gait.foot_position(stance)[0]
-            result.touchdowns.append(Touchdown(float(data.time), int(stance), float(foot_x)))
+            foot_x, foot_y, _ = base.gait.foot_position(stance)
+            result.touchdowns.append(
+                Touchdown(float(data.time), int(stance), foot_x, foot_y, float(pelvis.position[1]))
+            )
         done = terminated or truncated
     result.fell = bool(terminated)
     result.unstable = bool(info.get("unstable", False))
@@ -107,7 +128,15 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     result.duration = float(info["episode_time"])
     result.cycle_adherence = float(info["cycle_adherence"])
     result.double_support = both / steps
+    result.heading_drift = abs(turned)
+    result.upright = upright / steps
     return result
+
+
+def _yaw(base: gym.Env, rotation: np.ndarray | None = None) -> float:
+    """The pelvis's heading: the angle of its x axis in the world's horizontal plane."""
+    r = base.body_state().rotation if rotation is None else rotation
+    return math.atan2(r[1, 0], r[0, 0])
 
 
 def evaluate_policy(
@@ -162,6 +191,10 @@ def gait_figures(
         "symmetry_index_length": metrics["symmetry_index_length"],
         "symmetry_index_time": metrics["symmetry_index_time"],
         "step_period_cv": metrics["step_period_cv"],
+        "step_width": metrics["step_width"],
+        "symmetry_index_lateral": metrics["symmetry_index_lateral"],
+        "heading_drift": result.heading_drift,
+        "upright": result.upright,
         "cycle_adherence": result.cycle_adherence,
         "cost_of_transport": cost_of_transport(result.work, mass, result.distance, gravity),
         "return": result.episode_return,
@@ -180,6 +213,10 @@ MEDIANS = (
     "symmetry_index_length",
     "symmetry_index_time",
     "step_period_cv",
+    "step_width",
+    "symmetry_index_lateral",
+    "heading_drift",
+    "upright",
     "cycle_adherence",
     "cost_of_transport",
     "return",
@@ -241,10 +278,24 @@ def band_verdict(summary: dict[str, Any], band: GaitBand) -> dict[str, Any]:
         value = summary[key] if key != "step_period" else period
         if not (bounds[0] <= value <= bounds[1]):  # NaN fails
             failed.append(name)
+    if band.step_width is not None:
+        low, high = band.step_width
+        if not low <= summary["step_width"] <= high:
+            failed.append("step_width")
     if band.max_symmetry is not None:
-        for key in ("symmetry_index_length", "symmetry_index_time"):
+        symmetric = ["symmetry_index_length", "symmetry_index_time"]
+        if band.step_width is not None:
+            symmetric.append("symmetry_index_lateral")
+        for key in symmetric:
             if not summary[key] <= band.max_symmetry:
                 failed.append(key.removeprefix("symmetry_index_") + "_symmetry")
+    if (
+        band.max_heading_drift is not None
+        and not summary["heading_drift"] <= band.max_heading_drift
+    ):
+        failed.append("heading_drift")
+    if band.min_upright is not None and not summary["upright"] >= band.min_upright:
+        failed.append("upright")
     if not summary["success_rate"] >= band.min_success:
         failed.append("success")
     return {"in_band": not failed, "failed": failed}
