@@ -184,3 +184,24 @@ def test_video_of_a_trajectory(tmp_path):
     frames = iio.imread(gif, index=None)
     assert frames.shape == (6, 120, 160, 3)
     assert np.abs(frames[-1].astype(int) - frames[0]).max() > 50  # the legs moved
+
+
+@pytest.mark.skipif(not _gl_works(), reason="no offscreen OpenGL backend (EGL) for MuJoCo")
+def test_filmstrip_of_a_trajectory_side_and_front(tmp_path):
+    import imageio.v3 as iio
+
+    q = get_robot("compass").standing_configuration()
+    trajectory = np.array([[q[0], q[1], a, -a] for a in np.linspace(0.0, 0.4, 10)])
+    np.save(tmp_path / "q.npy", trajectory)
+    strips = {}
+    for camera in ("side", "front"):
+        strips[camera] = tmp_path / f"{camera}.png"
+        argv = ["view", "--robot", "compass", "--trajectory", str(tmp_path / "q.npy")]
+        argv += ["--dt", "0.04", "--fps", "12.5", "--start", "0.08", "--frames", "3"]
+        argv += ["--size", "100x120", "--camera", camera, "--filmstrip", str(strips[camera])]
+        subprocess.run([sys.executable, "-m", "guidewalk", *argv], check=True, cwd=tmp_path)
+    side, front = iio.imread(strips["side"]), iio.imread(strips["front"])
+    assert side.shape == front.shape == (120, 300, 3)  # samples 2, 4 and 6, side by side
+    first, last = side[:, :100].astype(int), side[:, 200:].astype(int)
+    assert np.abs(last - first).max() > 50  # the legs opened
+    assert np.abs(front.astype(int) - side).max() > 50  # another camera

@@ -261,8 +261,22 @@ def register(
     _add_best(view)
     view.add_argument("--html", type=Path, help="write a standalone HTML animation")
     view.add_argument("--video", type=Path, help="write a GIF or MP4 (MuJoCo offscreen)")
-    view.add_argument("--fps", type=float, default=25.0, help="video frame rate")
-    view.add_argument("--size", default="640x480", help="video WIDTHxHEIGHT in pixels")
+    view.add_argument(
+        "--filmstrip",
+        type=Path,
+        help="write a PNG of --frames frames side by side, 1/--fps s apart from --start",
+    )
+    view.add_argument(
+        "--fps", type=float, help="frames per second (default: 25 in a video, 10 in a filmstrip)"
+    )
+    view.add_argument("--frames", type=int, default=8, help="filmstrip frames")
+    view.add_argument("--start", type=float, default=3.0, help="filmstrip start (s)")
+    view.add_argument(
+        "--size", help="frame WIDTHxHEIGHT in pixels (default: 640x480 video, 240x320 filmstrip)"
+    )
+    view.add_argument(
+        "--camera", choices=("side", "front"), default="side", help="camera of video and filmstrip"
+    )
     view.add_argument("--no-wait", action="store_true", help="live viewer: do not wait for Ctrl-C")
     view.set_defaults(run=_view)
     figures = subparsers.add_parser(
@@ -669,10 +683,18 @@ def _view(args: argparse.Namespace) -> dict[str, Any]:
     if args.video:
         from rl.faces.video import frame_count, write_video
 
-        width, height = _size(args.size)
-        result["video"] = str(write_video(replay, args.video, args.fps, width, height))
-        result["video_frames"] = frame_count(replay, args.fps)
-    if not (args.html or args.video):
+        fps, (width, height) = args.fps or 25.0, _size(args.size or "640x480")
+        result["video"] = str(write_video(replay, args.video, fps, width, height, args.camera))
+        result["video_frames"] = frame_count(replay, fps)
+    if args.filmstrip:
+        from rl.faces.video import write_filmstrip
+
+        interval, size = 1.0 / (args.fps or 10.0), _size(args.size or "240x320")
+        strip = write_filmstrip(
+            replay, args.filmstrip, args.start, interval, args.frames, *size, args.camera
+        )
+        result["filmstrip"] = str(strip)
+    if not (args.html or args.video or args.filmstrip):
         from rl.faces.viewer import serve
 
         result["url"] = serve(replay, wait=not args.no_wait)
