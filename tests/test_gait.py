@@ -180,17 +180,32 @@ def test_speed_and_step_terms():
     info = {"touchdown": False}
     at_target = terms((0, 0, 0, 0), 0.005, [0.0], 0.0, False, 0.0, False, info)
     assert at_target == pytest.approx(1.0)  # 0.5 m/s over 0.01 s, no touchdown
-    info = {"touchdown": True}
-    terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, 0.2, False, info)
-    assert info["reward_step"] == pytest.approx(1.0)
-    terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.1, False, info)  # a step back
-    assert info["reward_step"] == 0.0
-    terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.25, False, info)  # 0.15 m: 3/4 of target
-    assert info["reward_step"] == pytest.approx(0.5625)
-    info = {"touchdown": False}
-    assert terms((0, 0, 0, 0), 0.015, [0.0], 0.0, False, 0.1, False, info) == pytest.approx(0.0)
+    steps = []
+    # landing foot and its travel (m): first landings pay the jump from the other foot, later
+    # ones half their own stride
+    for leg, travel in ((1, 0.2), (0, 0.1), (1, 0.5), (0, 0.4), (1, 0.5)):
+        info = {"touchdown": True, "stance": leg}
+        terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, travel, False, info)
+        steps.append(info["reward_step"])
+    # 0.2 m; a step back; stride 0.3 (0.15 m: 3/4); stride 0.3; stride 0 (standing in place)
+    assert steps == pytest.approx([1.0, 0.0, 0.5625, 0.5625, 0.0])
+    info = {"touchdown": False}  # standing: no step, no speed
+    assert terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, 0.5, False, info) == pytest.approx(0.0)
     with pytest.raises(ValueError, match="target_step"):
         RewardTerms(None, target_step=0.0)
+
+
+def test_a_gallop_earns_little_of_the_step_term():
+    terms = RewardTerms({"step": 1.0}, target_step=0.18)
+    terms.reset((0.0, 0.0, 0.0, 0.0), 0.0)
+    paid, lead = [], 0.0
+    for k in range(20):  # the left foot lands 18 cm ahead of the right, the right 15 cm behind
+        lead += 0.03 * (k % 2 == 0)
+        leg, travel = k % 2, lead + (0.18 if k % 2 == 0 else 0.0)
+        info = {"touchdown": True, "stance": leg}
+        terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, travel, False, info)
+        paid.append(info["reward_step"])
+    assert sum(paid[2:]) == pytest.approx(18 * (0.015 / 0.18) ** 2)  # 3 cm a cycle
 
 
 def test_swing_term_charges_a_patter_and_pays_a_swing():
@@ -198,11 +213,11 @@ def test_swing_term_charges_a_patter_and_pays_a_swing():
     terms.reset((0.0, 0.0, 0.0, 0.0), 0.0)
     rewards = []
     for swing_time in (0.0, 0.01, 0.2, 0.3, 1.0):
-        info = {"touchdown": True, "swing_time": swing_time}
+        info = {"touchdown": True, "stance": 0, "swing_time": swing_time}
         terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, 0.0, False, info)
         rewards.append(info["reward_swing"])
     assert rewards == pytest.approx([-1.0, -0.95, 0.0, 0.5, 1.0])  # capped at 2 t*
-    info = {"touchdown": False, "swing_time": 0.0}
+    info = {"touchdown": False, "stance": 0, "swing_time": 0.0}
     assert terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, 0.0, False, info) == 0.0
     with pytest.raises(ValueError, match="target_swing"):
         RewardTerms(None, target_swing=-0.1)

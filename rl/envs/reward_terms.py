@@ -18,8 +18,9 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | foot at a touchdown included: over an episode these add up to `distance`          |
 | `speed`    | 1 - abs(v - v*) / v* of the hip's forward speed v over the step, floored at -1:  |
 |            | 1 at the target speed v*, 0 standing or at 2 v*, -1 walking back at v*          |
-| `step`     | at a touchdown, (min(max(s, 0), s*) / s*)^2 of the step length s (the stance     |
-|            | foot's jump, m) against the target s*; 0 on every other step                      |
+| `step`     | at a touchdown, (min(max(s, 0), s*) / s*)^2 of the step length s against the     |
+|            | target s*, where s is half the landing foot's stride (its travel since it last    |
+|            | landed; at its first landing, its distance ahead of the other foot); 0 otherwise |
 | `swing`    | at a touchdown, min(t, 2 t*) / t* - 1 of the time t the landing foot was off the |
 |            | ground against the target t*: -1 for a foot that never left it, 0 at t*, at most |
 |            | +1; 0 on every other step                                                        |
@@ -38,6 +39,12 @@ linearly from standing, so that a learner that stands still is drawn towards wal
 kernel about v* is nearly flat there, and policies trained with one stood: README), and falls
 again past v*, against scurrying. Their targets are the environment's `target_speed` and
 `target_step`.
+
+The step is measured by the landing foot's stride, not by the jump from the other foot, because
+a gallop earns the jump: with one foot landing 18 cm ahead of the other and the other landing
+15 cm behind it, every second step is paid in full for 3 cm of progress a cycle (measured: the
+infant's policies galloped, with a step-length symmetry index of 10-20). A stride is symmetric
+by construction: both feet travel what the body does.
 
 `swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
 little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds
@@ -98,6 +105,7 @@ class RewardTerms:
     writes `reward_<name>` (the weighted contribution) of every term into the step's info."""
 
     __slots__ = (
+        "_landings",
         "_orthant",
         "_prev_action",
         "_prev_hip_x",
@@ -140,6 +148,7 @@ class RewardTerms:
         self._prev_action: list[float] | None = None
         self._prev_hip_x = 0.0
         self._prev_travel = 0.0
+        self._landings: list[float | None] = [None, None]
 
     @property
     def automaton(self) -> str:
@@ -156,6 +165,7 @@ class RewardTerms:
             "prev_action": self._prev_action,
             "prev_hip_x": self._prev_hip_x,
             "prev_travel": self._prev_travel,
+            "landings": list(self._landings),
             "orthant": self._orthant.state_dict(),
         }
 
@@ -163,6 +173,7 @@ class RewardTerms:
         prev = state["prev_action"]
         self._prev_action = None if prev is None else list(prev)
         self._prev_hip_x, self._prev_travel = state["prev_hip_x"], state["prev_travel"]
+        self._landings = list(state["landings"])
         self._orthant.load_state_dict(state["orthant"])
 
     def reset(self, state: tuple[float, float, float, float], hip_x: float) -> None:
@@ -170,6 +181,7 @@ class RewardTerms:
         self._prev_action = None
         self._prev_hip_x = hip_x
         self._prev_travel = 0.0
+        self._landings = [None, None]
 
     def __call__(
         self,
@@ -185,8 +197,8 @@ class RewardTerms:
         """One step: `action` the clipped normalised action, `effort` the sum of absolute
         normalised torques, `travel` the stance foot's forward travel since the start, `ended`
         whether this is the episode's last step; the terms go into `info` (one dict per step,
-        not a second one to merge; `info["touchdown"]` is read for the step and swing terms,
-        `info["swing_time"]` for the swing term)."""
+        not a second one to merge; `info["touchdown"]`, `info["stance"]` (the landing leg) and
+        `info["swing_time"]` are read for the step and swing terms)."""
         prev = self._prev_action
         jerk = 0.0
         if prev is not None:
@@ -219,9 +231,12 @@ class RewardTerms:
             v, target = (hip_x - self._prev_hip_x) / self.dt, self.target_speed
             r_speed = w_speed * max(-1.0, 1.0 - abs(v - target) / target)
         r_step = 0.0
-        if w_step and info["touchdown"]:
+        if info["touchdown"]:
+            leg = info["stance"]  # the landing foot, now in stance
+            last, self._landings[leg] = self._landings[leg], travel
+            step = advance if last is None else 0.5 * (travel - last)
             s_target = self.target_step
-            ratio = min(max(advance, 0.0), s_target) / s_target
+            ratio = min(max(step, 0.0), s_target) / s_target
             r_step = w_step * ratio * ratio
         r_swing = 0.0
         if w_swing and info["touchdown"]:
