@@ -20,6 +20,7 @@ def test_env_benchmark_reports_both_rates_and_restores_mujoco():
     assert figures["overhead"] == pytest.approx(
         figures["physics_steps_per_s"] / figures["env_steps_per_s"]
     )
+    assert figures["wrapper_overhead"] > 0  # gym.make's env against its unwrapped one
 
 
 def test_env_benchmark_rejects_empty_runs():
@@ -29,10 +30,15 @@ def test_env_benchmark_rejects_empty_runs():
 
 def test_training_benchmark_reports_both_rates_and_leaves_no_sb3_logs(tmp_path, monkeypatch):
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3 puts a default log
-    figures = benchmark_training("guidewalk/Compass-v0", (8, 8), steps=40)
+    figures = benchmark_training("guidewalk/Compass-v0", (8, 8), steps=40, seeds=2)
     assert figures["steps_per_s"] > 0 and figures["sb3_steps_per_s"] > 0
     assert figures["ratio"] == pytest.approx(figures["steps_per_s"] / figures["sb3_steps_per_s"])
     assert 0 < figures["flop_share"] < 1
+    batch = figures["batch"]
+    assert batch["seeds"] == 2 and batch["peak_rss_mib"] > 0
+    assert batch["ratio_to_single"] == pytest.approx(batch["steps_per_s"] / figures["steps_per_s"])
+    # 2 buffers of 1e6 transitions: obs 4, action 2, reward 1, next obs 4, nonterminal 1
+    assert batch["buffer_bytes"] == 2 * 1_000_000 * 12 * 4
     assert not list(tmp_path.glob("SB3-*"))
 
 

@@ -13,7 +13,7 @@ import torch.nn.functional as F
 from gymnasium.spaces import Box
 
 from rl.learning.ddpg import DDPG, MLP, DDPGConfig, OrnsteinUhlenbeckNoise, ReplayBuffer
-from rl.learning.ddpg_kernels import FixedBatchPass
+from rl.learning.ddpg_kernels import FixedBatchPass, stack_mlps
 
 OBS_DIM, ACT_DIM = 5, 2
 SPACES = (
@@ -109,16 +109,19 @@ def test_hand_written_backward_matches_autograd(join):
         grad_out = torch.randn_like(out)
         inputs = [*net.parameters(), *([] if extra is None else [extra])]
         expected = torch.autograd.grad(out, inputs, grad_out)
-        batch_pass = FixedBatchPass(net, 4)
+        batch_pass = FixedBatchPass(stack_mlps([net]), 4)  # a stack of K = 1 network
+        stacked_extra = None if extra is None else extra.detach()[None]
         with torch.no_grad():
-            torch.testing.assert_close(batch_pass.forward(obs, extra), out)
-            grad_extra = batch_pass.backward(grad_out, extra_grad=extra is not None)
+            torch.testing.assert_close(batch_pass.forward(obs[None], stacked_extra)[0], out)
+            grad_extra = batch_pass.backward(grad_out[None], extra_grad=extra is not None)[0]
         for want, p in zip(expected, net.parameters(), strict=False):
             torch.testing.assert_close(p.grad, want)
         if extra is not None:
             torch.testing.assert_close(grad_extra, expected[-1])
             with torch.no_grad():  # only as far down as the action needs
-                grad_extra = batch_pass.backward(grad_out, param_grads=False, extra_grad=True)
+                grad_extra = batch_pass.backward(
+                    grad_out[None], param_grads=False, extra_grad=True
+                )[0]
             torch.testing.assert_close(grad_extra, expected[-1])
 
 

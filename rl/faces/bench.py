@@ -1,11 +1,14 @@
 """How much Python an environment step adds to its physics.
 
 `overhead = physics_steps_per_s / env_steps_per_s`, where an env step is `env.step` with a
-random action (episodes reset as they end; the reset time is counted) and a physics step is the
-`frame_skip` MuJoCo substeps inside it. Each repeat runs the same actions from the same seed
-twice, so that both runs see the same states and contacts (checked): the first, as it is, gives
-the env time; the second, with every MuJoCo step call timed, the physics time, so that the
-timer's own cost (about 0.3 us a call) is in neither. The environments split the substeps at
+random action (episodes reset as they end; the reset time is counted) on the environment as a
+user gets it from `gym.make` (its wrappers included) and a physics step is the `frame_skip`
+MuJoCo substeps inside it. `wrapper_overhead` is the wrapped env's time over the unwrapped
+env's: what gymnasium's wrappers (PassiveEnvChecker, OrderEnforcing) add. Each repeat runs the
+same actions from the same seed three times, so that all runs see the same states and contacts
+(checked): the first, as it is, gives the env time; the second, unwrapped, the bare env time;
+the third, with every MuJoCo step call timed, the physics time, so that the timer's own cost
+(about 0.3 us a call) is in neither. The environments split the substeps at
 mj_step's mj_step1/mj_step2 seam (`rl.envs.walker`), so the physics is the time spent in mj_step,
 mj_step1 and mj_step2: the same work as `mj_step(nstep=frame_skip)`, bit for bit, but for one
 extra mj_step1 when the compass's pins swap at a heel strike or its contacts change, which
@@ -36,7 +39,8 @@ def benchmark(
 
     if steps < 1 or repeats < 1:
         raise ValueError(f"steps and repeats must be at least 1, got {steps} and {repeats}")
-    env = gym.make(env_id, **kwargs).unwrapped
+    env = gym.make(env_id, **kwargs)
+    bare = env.unwrapped
     try:
         env.action_space.seed(seed)
         actions = np.array([env.action_space.sample() for _ in range(steps)])
@@ -51,31 +55,33 @@ def benchmark(
 
             return call
 
-        bare = {name: getattr(mujoco, name) for name in _PHYSICS}
+        functions = {name: getattr(mujoco, name) for name in _PHYSICS}
         runs = []
         for _ in range(repeats):
             env_time = _run(env, actions, seed)
-            end_state = env.data.qpos.copy()
+            end_state = bare.data.qpos.copy()
+            bare_time = _run(bare, actions, seed)
             physics_time = 0.0
             try:
-                for name, function in bare.items():
+                for name, function in functions.items():
                     setattr(mujoco, name, timed(function))
-                _run(env, actions, seed)
+                _run(bare, actions, seed)
             finally:
-                for name, function in bare.items():
+                for name, function in functions.items():
                     setattr(mujoco, name, function)
-            if not np.array_equal(env.data.qpos, end_state):
+            if not np.array_equal(bare.data.qpos, end_state):
                 raise RuntimeError(f"{env_id} did not repeat its run: the benchmark needs that")
-            runs.append((env_time, physics_time))
+            runs.append((env_time, bare_time, physics_time))
         # the best of each: a ratio picked across separate runs would favour lucky pairs
-        env_time, physics_time = min(run[0] for run in runs), min(run[1] for run in runs)
-        frame_skip = env.frame_skip
+        env_time, bare_time, physics_time = (min(run[i] for run in runs) for i in range(3))
+        frame_skip = bare.frame_skip
     finally:
         env.close()
     return {
         "env_steps_per_s": steps / env_time,
         "physics_steps_per_s": steps / physics_time,
         "overhead": env_time / physics_time,
+        "wrapper_overhead": env_time / bare_time,
         "frame_skip": float(frame_skip),
     }
 

@@ -6,11 +6,19 @@ one torch thread and denormal floats flushed to zero (guidewalk's DDPG sets that
 both run under it, since it is process-wide, and SB3 gains from it too). At 400-300 the work is
 mostly matrix products, so the FLOP rate the updates reach is also given as a share of the
 machine's own matrix-product rate, measured in the same run at the same sizes.
+
+With seeds K > 1, a `DDPGBatch` of K learners (seeds 0..K-1, K environments stepped in turn)
+is timed too: its aggregate learner steps per second (K environment steps per batch step), its
+ratio to the single learner's, its FLOP share, and its memory: the process's peak resident set
+(ru_maxrss) right after the batch's first rounds, before the single learner and SB3 exist, and
+the bytes its replay buffers take when full (their preallocated arrays' nbytes; untouched pages
+are not resident, so a short run's peak does not show them).
 """
 
 from __future__ import annotations
 
 import itertools
+import resource
 import time
 from collections.abc import Callable
 from typing import Any
@@ -20,7 +28,7 @@ import numpy as np
 import torch
 
 import rl  # noqa: F401  (registers the environments)
-from rl.learning.ddpg import DDPG, DDPGConfig
+from rl.learning.ddpg import DDPG, DDPGBatch, DDPGConfig, ReplayBuffer
 
 __all__ = ["benchmark_training", "matmul_flop_rate", "update_flops"]
 
@@ -33,25 +41,46 @@ ROUNDS = 4
 drift of the machine's speed (clock, other load) over the minutes of the run falls on both."""
 
 
-def benchmark_training(env_id: str, hidden: tuple[int, ...], steps: int = 3000) -> dict[str, Any]:
-    """Steps per second of both implementations, their ratio, and the FLOP share."""
+def benchmark_training(
+    env_id: str, hidden: tuple[int, ...], steps: int = 3000, seeds: int = 1
+) -> dict[str, Any]:
+    """Steps per second of both implementations, their ratio, and the FLOP share; with
+    `seeds` > 1, the same of a batch of that many learners and its memory."""
     if steps < 10 * ROUNDS:
         raise ValueError(f"steps must be at least {10 * ROUNDS}, got {steps}")
+    if seeds < 1:
+        raise ValueError(f"seeds must be at least 1, got {seeds}")
     torch.set_num_threads(1)
     torch.set_flush_denormal(True)
-    learners = (_ours(env_id, hidden), _sb3(env_id, hidden))
-    seconds = [0.0, 0.0]
+    learners: list[Callable[[int], object]] = []
+    batch: dict[str, Any] = {}
+    if seeds > 1:
+        learn_batch, buffer_bytes = _ours_batch(env_id, hidden, seeds)
+        learn_batch(steps // ROUNDS // 4)  # warm up, so that the peak below is the batch's
+        batch = {"buffer_bytes": buffer_bytes, "peak_rss_mib": _peak_rss_mib()}
+        learners.append(learn_batch)
+    learners += [_ours(env_id, hidden), _sb3(env_id, hidden)]
+    seconds = [0.0] * len(learners)
     for _ in range(ROUNDS):
         for i, learn in enumerate(learners):
             start = time.perf_counter()
             learn(steps // ROUNDS)
             seconds[i] += time.perf_counter() - start
-    ours, sb3 = ((steps // ROUNDS) * ROUNDS / t for t in seconds)
+    *batched, ours, sb3 = ((steps // ROUNDS) * ROUNDS / t for t in seconds)
     env = gym.make(env_id)
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
     env.close()
     flops = update_flops(obs_dim, act_dim, hidden, BATCH)
     rate = matmul_flop_rate(hidden)
+    if batched:
+        aggregate = seeds * batched[0]
+        batch = {
+            "seeds": seeds,
+            "steps_per_s": aggregate,
+            "ratio_to_single": aggregate / ours,
+            "flop_share": aggregate * flops / rate,
+            **batch,
+        }
     return {
         "env_id": env_id,
         "net": list(hidden),
@@ -63,19 +92,39 @@ def benchmark_training(env_id: str, hidden: tuple[int, ...], steps: int = 3000) 
         "update_gflop": flops / 1e9,
         "matmul_gflops": rate / 1e9,
         "flop_share": ours * flops / rate,
+        **({"batch": batch} if batch else {}),
     }
 
 
-def _ours(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
-    """guidewalk's DDPG, past its first batch; returns its learn(steps)."""
-    config = DDPGConfig(
+def _peak_rss_mib() -> float:
+    """The process's peak resident set so far, in MiB (Linux gives ru_maxrss in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _ours_batch(env_id: str, hidden: tuple[int, ...], seeds: int) -> tuple[Callable, int]:
+    """A `DDPGBatch` of seeds 0..seeds-1 at `_ours`'s settings, past its first batch; returns
+    its learn(steps) and its replay buffers' bytes when full."""
+    agents = [DDPG(gym.make(env_id), _config(hidden), seed=seed) for seed in range(seeds)]
+    batch = DDPGBatch(agents)
+    batch.learn(BATCH)
+    fields = ReplayBuffer.FIELDS
+    buffer_bytes = sum(getattr(a.buffer, name).nbytes for a in agents for name in fields)
+    return batch.learn, buffer_bytes
+
+
+def _config(hidden: tuple[int, ...]) -> DDPGConfig:
+    return DDPGConfig(
         hidden=hidden,
         batch_size=BATCH,
         learning_starts=BATCH,
         gaussian_sigma=SIGMA,
         torch_threads=1,
     )
-    agent = DDPG(gym.make(env_id), config, seed=0)
+
+
+def _ours(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
+    """guidewalk's DDPG, past its first batch; returns its learn(steps)."""
+    agent = DDPG(gym.make(env_id), _config(hidden), seed=0)
     agent.learn(BATCH)  # fill one batch, as SB3's learning_starts below
     return agent.learn
 

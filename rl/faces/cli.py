@@ -63,7 +63,10 @@ def register(
         description="Train DDPG on a robot's walking environment. The learning curve (unassisted "
         "evaluations) goes to DIR/progress.csv and DIR/tensorboard, checkpoints to "
         "DIR/checkpoint.pt, the final policy to DIR/policy.pt, the resolved configuration to "
-        "DIR/config.json. Options left out take --config's values, else the defaults shown.",
+        "DIR/config.json. With --seeds, the seeds train together in one batch (one process, "
+        "their networks stacked; each seed's run as it would be alone) and seed S writes those "
+        "files to DIR/seed<S>/. Options left out take --config's values, else the defaults "
+        "shown.",
     )
     train.add_argument(
         "--config",
@@ -112,6 +115,12 @@ def register(
     )
     _option(train, "--steps", 100_000, type=int, help="environment steps")
     _option(train, "--seed", 0, type=int)
+    train.add_argument(
+        "--seeds",
+        metavar="SEEDS",
+        help="train several seeds at once: N (0..N-1), A-B, or a comma list such as 0,2,5; "
+        "seed S's run goes to --out/seed<S>/ (--resume continues them all)",
+    )
     _option(train, "--eval-every", 5_000, type=int)
     _option(train, "--checkpoint-every", 20_000, type=int)
     _add_learner_options(train)
@@ -180,7 +189,19 @@ def register(
         type=float,
         help="unassisted distance in 10 s (m) that counts as walking (default: the robot's)",
     )
-    experiment.add_argument("--backend", default="local", choices=("local", "ray"))
+    experiment.add_argument(
+        "--backend",
+        default="local",
+        choices=("local", "ray"),
+        help="local: a process pool on this machine; ray: Ray tasks, for more than one machine",
+    )
+    experiment.add_argument(
+        "--no-batch",
+        dest="batch",
+        action="store_false",
+        help="one process (or Ray task) per run, instead of one per model training its seeds "
+        "together (`train --seeds`)",
+    )
     experiment.add_argument("--workers", type=int, help="local processes (default: cores)")
     experiment.add_argument("--address", help="Ray cluster address (default: a local instance)")
     experiment.add_argument("--out", type=Path, required=True)
@@ -198,6 +219,14 @@ def register(
     bench_train.add_argument("--net", default="400,300", help="hidden layer widths")
     bench_train.add_argument(
         "--steps", type=int, default=3000, help="timed training steps of each implementation"
+    )
+    bench_train.add_argument(
+        "--seeds",
+        type=int,
+        default=1,
+        metavar="K",
+        help="also time K learners trained together (`train --seeds`): aggregate steps/s, "
+        "ratio to one learner, FLOP share, peak memory and full replay-buffer bytes",
     )
     bench_train.set_defaults(run=_bench_train)
     bench_learn = kinds.add_parser(
@@ -433,8 +462,28 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
 
 
 def _train(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.learning.trainer import train
+    from rl.learning.run_dir import RunDir
+    from rl.learning.trainer import parse_seeds, train, train_seeds
 
+    if args.seeds is not None:
+        if args.seed is not None:
+            raise ValueError("give either --seed or --seeds")
+        seeds = parse_seeds(args.seeds)
+        runs = train_seeds(
+            _train_config(args),
+            seeds,
+            args.out,
+            resume=args.resume,
+            progress=not args.no_progress,
+            overwrite=args.overwrite,
+        )
+        return {
+            "out": str(args.out),
+            "runs": [
+                {"seed": seed, "out": str(RunDir.seed_folder(args.out, seed)), **last}
+                for seed, last in runs.items()
+            ],
+        }
     config = _train_config(args)
     last = train(
         config,
@@ -618,6 +667,7 @@ def _experiment(args: argparse.Namespace) -> dict[str, Any]:
         threshold=args.threshold,
         progress=lambda message: print(message, file=sys.stderr),
         overwrite=args.overwrite,
+        batch=args.batch,
     )
 
 
@@ -633,7 +683,7 @@ def _bench_train(args: argparse.Namespace) -> dict[str, Any]:
     return {
         "robot": args.robot,
         **benchmark_training(
-            profile(args.robot).env_id, hidden=_widths(args.net), steps=args.steps
+            profile(args.robot).env_id, hidden=_widths(args.net), steps=args.steps, seeds=args.seeds
         ),
     }
 

@@ -22,8 +22,10 @@ From a trainer, one environment step at a time::
 due (`update`, one each). `state_dict()` / `load_state_dict()` checkpoint everything that
 decides what comes next (networks, targets, optimisers, buffer, noise, random generators,
 counters), so a resumed run is bit-identical on the CPU; `save` / `DDPG.load` write and read a
-file. The environment's action space must be Box(-1, 1) (gymnasium's `RescaleAction` wraps one
-that is not). Randomness comes only from the agent's own numpy and torch generators.
+file. `DDPGBatch` trains K agents (seeds) of one config together, each as it would alone, on
+one set of stacked networks (`rl.learning.ddpg_kernels`). The environment's action space must
+be Box(-1, 1) (gymnasium's `RescaleAction` wraps one that is not). Randomness comes only from
+the agent's own numpy and torch generators.
 
 The update is written here with autograd and torch.optim.Adam. By default it runs instead
 through the hand-written kernels of `rl.learning.ddpg_kernels`, which compute the same without
@@ -36,7 +38,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal, Self
@@ -55,6 +57,7 @@ from rl.learning.ddpg_kernels import FusedAdam, KernelSteps
 __all__ = [
     "DDPG",
     "MLP",
+    "DDPGBatch",
     "DDPGConfig",
     "GaussianNoise",
     "OrnsteinUhlenbeckNoise",
@@ -202,14 +205,18 @@ class ReplayBuffer:
         """Forget every transition (the arrays stay allocated)."""
         self.pos = self.size = 0
 
-    def sample(self, rng: np.random.Generator) -> tuple[Tensor, ...]:
-        """(obs, actions, rewards, next_obs, nonterminal), batch_size rows drawn with `rng`."""
+    def sample(
+        self, rng: np.random.Generator, out: Sequence[Tensor] | None = None
+    ) -> Sequence[Tensor]:
+        """(obs, actions, rewards, next_obs, nonterminal), batch_size rows drawn with `rng`,
+        into `out` if given (a batch of learners' slices of its stacked minibatch)."""
         if self.size == 0:
             raise RuntimeError("cannot sample an empty replay buffer")
-        index = torch.from_numpy(rng.integers(0, self.size, len(self._batch[0])))
-        for view, out in zip(self._views, self._batch, strict=True):
-            torch.index_select(view, 0, index, out=out)
-        return self._batch
+        out = self._batch if out is None else out
+        index = torch.from_numpy(rng.integers(0, self.size, len(out[0])))
+        for view, rows in zip(self._views, out, strict=True):
+            torch.index_select(view, 0, index, out=rows)
+        return out
 
     def state_dict(self) -> dict[str, Any]:
         """Copies of the filled rows (as tensors, which torch.save stores natively), pos, size."""
@@ -396,10 +403,6 @@ class DDPG:
         self.critic_optimizer = adam(
             self.critic.parameters(), lr=c.critic_lr, weight_decay=c.critic_weight_decay
         )
-        self._kernels = KernelSteps(self) if c.kernels else None
-        """The hand-written versions of `act`'s forward pass, `td_target`, `_critic_step` and
-        `_actor_step`, or None to run those with autograd."""
-
         self.buffer = ReplayBuffer(c.buffer_size, self.obs_dim, self.act_dim, c.batch_size)
         self.noise: GaussianNoise | OrnsteinUhlenbeckNoise = (
             GaussianNoise(c.gaussian_sigma, self.act_dim, self.rng)
@@ -411,17 +414,27 @@ class DDPG:
         self.n_updates = 0
         """Gradient steps of the critic so far."""
         self._obs: NDArray[np.float32] | None = None
+        self.index = 0
+        """This agent's row in its kernels' stacks (0 alone; its place in a `DDPGBatch`)."""
+        self._kernels: KernelSteps | None = KernelSteps([self]) if c.kernels else None
+        """The hand-written versions of `act`'s forward pass, `td_target` and `update`, on this
+        agent alone or on its `DDPGBatch`, or None to run those with autograd."""
 
     # -- acting -------------------------------------------------------------------------------
 
-    def act(self, obs: ArrayLike, explore: bool) -> NDArray[np.float32]:
+    def act(
+        self, obs: ArrayLike, explore: bool, mu: NDArray[np.float32] | None = None
+    ) -> NDArray[np.float32]:
         """The action for one observation. Exploring, it is uniform in [-1, 1] for the first
         `learning_starts` steps (SB3), then mu(s) plus noise, clipped to [-1, 1]; otherwise
-        mu(s)."""
+        mu(s). `mu`, if given, is mu(obs) already computed (`DDPGBatch.act` computes all its
+        agents' at once)."""
         if explore and self.num_timesteps < self.config.learning_starts:
             return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
-        if self._kernels is not None:
-            action = self._kernels.act(torch.as_tensor(obs, dtype=torch.float32))
+        if mu is not None:
+            action = mu
+        elif self._kernels is not None:
+            action = self._kernels.act({self.index: obs})[self.index]
         else:
             action = self.predict(obs)[0]
         if explore:
@@ -466,12 +479,17 @@ class DDPG:
         """`store`, then the gradient steps due: `gradient_steps` of them every `train_freq`
         steps from `learning_starts` on. Returns the last update's losses ({} if none)."""
         self.store(obs, action, reward, next_obs, terminated, truncated)
-        c = self.config
         losses: dict[str, Tensor] = {}
-        if self.num_timesteps >= c.learning_starts and self.num_timesteps % c.train_freq == 0:
-            for _ in range(c.gradient_steps):
+        if self.updates_due():
+            for _ in range(self.config.gradient_steps):
                 losses = self.update()
         return losses
+
+    def updates_due(self) -> bool:
+        """Whether gradient steps are due after the last `store`: from `learning_starts` on,
+        every `train_freq` transitions."""
+        c = self.config
+        return self.num_timesteps >= c.learning_starts and self.num_timesteps % c.train_freq == 0
 
     @torch.no_grad()
     def td_target(self, rewards: Tensor, next_obs: Tensor, nonterminal: Tensor) -> Tensor:
@@ -479,7 +497,11 @@ class DDPG:
         critics: (batch_size, 1) from (batch_size, .) tensors (with the kernels, in a buffer
         that the next call overwrites)."""
         if self._kernels is not None:
-            return self._kernels.td_target(rewards, next_obs, nonterminal)
+            k, i = self._kernels, self.index
+            rows = k.batch[2:]  # rewards, next_obs, nonterminal of every agent
+            for stacked, mine in zip(rows, (rewards, next_obs, nonterminal), strict=True):
+                stacked[i].copy_(mine)
+            return k.td_target(*rows, due=(i,))[i]
         c = self.config
         next_actions = self.actor_target(next_obs)
         if c.target_policy_noise > 0.0:
@@ -496,22 +518,25 @@ class DDPG:
         (every `policy_delay` steps) the actor up the critic's gradient, -mean Q(s, mu(s)), and
         the Polyak update of both targets. Returns 0-d loss tensors ("critic_loss", and
         "actor_loss" when the actor moved): `float()` them to log; not doing so costs nothing."""
-        c = self.config
+        if self._kernels is not None:
+            return self._kernels.update((self.index,))[0]
         obs, actions, rewards, next_obs, nonterminal = self.buffer.sample(self.rng)
         target = self.td_target(rewards, next_obs, nonterminal)
         losses = {"critic_loss": self._critic_step(obs, actions, target)}
         self.n_updates += 1
-        if self.n_updates % c.policy_delay == 0:
+        if self.n_updates % self.config.policy_delay == 0:
             losses["actor_loss"] = self._actor_step(obs)
-            with torch.no_grad():
-                torch._foreach_lerp_(self._targets, self._online, c.tau)
+            self.soft_update()
         return losses
+
+    @torch.no_grad()
+    def soft_update(self) -> None:
+        """The Polyak update of the targets, target <- (1 - tau) target + tau online."""
+        torch._foreach_lerp_(self._targets, self._online, self.config.tau)
 
     def _critic_step(self, obs: Tensor, actions: Tensor, target: Tensor) -> Tensor:
         """An Adam step of the critics on their mean squared TD errors; returns the errors'
         sum."""
-        if self._kernels is not None:
-            return self._kernels.critic_step(obs, actions, target)
         loss = sum(F.mse_loss(q(obs, actions), target) for q in self.critic)
         self.critic_optimizer.zero_grad()
         loss.backward()
@@ -521,8 +546,6 @@ class DDPG:
     def _actor_step(self, obs: Tensor) -> Tensor:
         """An Adam step of the actor on -mean Q(s, mu(s)) of the (first) critic; returns that
         loss."""
-        if self._kernels is not None:
-            return self._kernels.actor_step(obs)
         loss = -self.critic[0](obs, self.actor(obs)).mean()
         self.actor_optimizer.zero_grad()
         loss.backward()  # the critic's gradients too: its zero_grad clears them
@@ -537,21 +560,7 @@ class DDPG:
         the current episode. `callback(agent, info)` runs after every step (wrap the env in
         gymnasium's RecordEpisodeStatistics for returns in info["episode"]); returning False
         stops."""
-        env = self.env
-        if env is None:
-            raise RuntimeError("learn needs an environment: construct DDPG with one")
-        if self._obs is None:
-            self._obs, _ = env.reset(seed=self.seed)
-        with tqdm(total=total_timesteps, disable=not progress_bar) as bar:
-            for _ in range(total_timesteps):
-                obs = self._obs
-                action = self.act(obs, explore=True)
-                next_obs, reward, terminated, truncated, info = env.step(action)
-                self.observe(obs, action, float(reward), next_obs, terminated, truncated)
-                self._obs = env.reset()[0] if terminated or truncated else next_obs
-                bar.update()
-                if callback is not None and callback(self, info) is False:
-                    break
+        DDPGBatch([self]).learn(total_timesteps, callback, progress_bar)
         return self
 
     # -- checkpoints --------------------------------------------------------------------------
@@ -565,9 +574,9 @@ class DDPG:
         states, counters and, unless include_buffer is False, the replay buffer. The
         environment's own state is the caller's to keep."""
         state = {
-            name: getattr(self, name).state_dict() for name in self._MODULES + self._OPTIMIZERS
+            name: _copied(getattr(self, name).state_dict())
+            for name in self._MODULES + self._OPTIMIZERS
         }
-        state = copy.deepcopy(state)
         state |= {
             "noise": self.noise.state_dict(),
             "rng": self.rng.bit_generator.state,
@@ -621,3 +630,90 @@ class DDPG:
         agent = cls(spaces if env is None else env, config, saved["seed"])
         agent.load_state_dict(saved["state"])
         return agent
+
+
+def _copied(state: Any) -> Any:
+    """A deep copy in which each tensor is a compact clone: a slice of a batch's stacks would
+    deep-copy (and save) its whole stack."""
+    if isinstance(state, Tensor):
+        return state.clone()
+    if isinstance(state, Mapping):
+        return {key: _copied(value) for key, value in state.items()}
+    if isinstance(state, list | tuple):
+        return type(state)(_copied(value) for value in state)
+    return copy.deepcopy(state)
+
+
+class DDPGBatch:
+    """K `DDPG` agents trained together, each exactly as it would be alone but for float32
+    rounding: each keeps its own seed, generators, replay buffer, noise and counters, while
+    their networks are stacked and updated in one pass (`rl.learning.ddpg_kernels`), which on
+    small networks costs little more than one agent's. The agents need one config and one pair
+    of spaces; with config.kernels False they update one after the other. Building a batch
+    moves the agents' parameters into its stacks: an agent belongs to the batch built last with
+    it (a batch of one agent alone is that agent's own)."""
+
+    def __init__(self, agents: Sequence[DDPG]) -> None:
+        if not agents:
+            raise ValueError("a batch needs at least one agent")
+        self.agents = list(agents)
+        kernels = self.agents[0]._kernels
+        if kernels is not None and kernels.agents != self.agents:
+            kernels = KernelSteps(self.agents)
+        self._kernels = kernels
+
+    def act(
+        self, observations: Sequence[ArrayLike | None], explore: bool
+    ) -> list[NDArray[np.float32] | None]:
+        """`DDPG.act` of every agent on its observation, mu(s) computed for all at once; an
+        agent whose observation is None is skipped (and draws no random numbers)."""
+        given = {i: obs for i, obs in enumerate(observations) if obs is not None}
+        mu = None if self._kernels is None else self._kernels.act(given)
+        return [
+            None if i not in given else agent.act(given[i], explore, None if mu is None else mu[i])
+            for i, agent in enumerate(self.agents)
+        ]
+
+    def update(self, due: Sequence[int]) -> list[dict[str, Tensor]]:
+        """`DDPG.update` of the agents at indices `due`; returns their losses."""
+        if self._kernels is None:
+            return [self.agents[i].update() for i in due]
+        return self._kernels.update(due)
+
+    def train(self, stored: Sequence[int]) -> None:
+        """The gradient steps due after the agents at indices `stored` each stored a
+        transition: with `store`, what `DDPG.observe` does for each."""
+        due = [i for i in stored if self.agents[i].updates_due()]
+        if due:
+            for _ in range(self.agents[0].config.gradient_steps):
+                self.update(due)
+
+    def learn(
+        self, total_timesteps: int, callback: Callback | None = None, progress_bar: bool = False
+    ) -> Self:
+        """`DDPG.learn` of every agent on its own env, `total_timesteps` steps each; stops as
+        soon as the callback returns False for one of them."""
+        agents = self.agents
+        if any(agent.env is None for agent in agents):
+            raise RuntimeError("learn needs an environment: construct DDPG with one")
+        for agent in agents:
+            if agent._obs is None:
+                agent._obs, _ = agent.env.reset(seed=agent.seed)
+        everyone = range(len(agents))
+        with tqdm(total=total_timesteps * len(agents), disable=not progress_bar) as bar:
+            for _ in range(total_timesteps):
+                actions = self.act([agent._obs for agent in agents], explore=True)
+                infos = []
+                for agent, action in zip(agents, actions, strict=True):
+                    env, obs = agent.env, agent._obs
+                    next_obs, reward, terminated, truncated, info = env.step(action)
+                    agent.store(obs, action, float(reward), next_obs, terminated, truncated)
+                    agent._obs = env.reset()[0] if terminated or truncated else next_obs
+                    infos.append(info)
+                self.train(everyone)
+                bar.update(len(agents))
+                if callback is not None:
+                    verdicts = [callback(a, info) for a, info in zip(agents, infos, strict=True)]
+                    if False in verdicts:
+                        break
+        return self

@@ -1,109 +1,196 @@
-"""DDPG's update without autograd: hand-written forward and backward passes of the `MLP`s in
-preallocated buffers (`FixedBatchPass`), one fused Adam kernel call per network (`FusedAdam`),
-and the steps of `DDPG.update` and `DDPG.act` built from them (`KernelSteps`).
+"""DDPG's update without autograd, for K learners at once: hand-written forward and backward
+passes of K stacked `MLP`s in preallocated buffers (`FixedBatchPass`), one fused Adam kernel call
+per optimiser step of all K (`FusedAdam`), and the steps of `DDPG.update` and `DDPG.act` built
+from them (`KernelSteps`).
 
 They exist for speed. On networks as small as this project's, the bookkeeping of autograd and
 torch.optim around each operation costs more than its arithmetic; these do the same arithmetic
 without it, in buffers allocated once. That is what makes guidewalk's DDPG faster than
 Stable-Baselines3's, which `guidewalk bench train` measures at identical settings.
 
+K independent learners of one shape (`rl.learning.ddpg.DDPGBatch`, seeds trained together) share
+the work further: `stack_mlps` moves their networks' parameters into [K, out, in] and [K, out]
+tensors, of which each learner's parameters become slices, and each product of an update is one
+batched `bmm`/`baddbmm` over the K learners. A lone `DDPG` is the same code with K = 1.
+
 They compute what `rl.learning.ddpg` writes out with autograd through `MLP.forward` and
 torch.optim.Adam, which `DDPGConfig(kernels=False)` runs instead: the same TD target, mean
 squared TD error, actor loss -mean Q(s, mu(s)) and Adam steps, equal to float32 rounding
-(tests/test_ddpg.py compares the two).
+(tests/test_ddpg.py compares the two). Each learner of a stack computes what it would alone,
+bit for bit on this project's machine (tests/test_ddpg_batch.py checks it): `FixedBatchPass`
+picks its products and `FusedAdam` its tensors for that.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
-from numpy.typing import NDArray
-from torch import Tensor, nn
+from numpy.typing import ArrayLike, NDArray
+from torch import Tensor
 
 if TYPE_CHECKING:
     from rl.learning.ddpg import DDPG, MLP
 
-__all__ = ["FixedBatchPass", "FusedAdam", "KernelSteps"]
+__all__ = ["FixedBatchPass", "FusedAdam", "KernelSteps", "MLPStack", "stack_mlps"]
 
 _add_relu_ = torch.ops.aten._add_relu_
 """In place x <- relu(x + bias): the fused op of torch's own CPU fusions."""
 
 
+def _stack(tensors: Sequence[Tensor]) -> Tensor:
+    """One [K, ...] tensor of the values of `tensors`, which become its slices (views)."""
+    stack = torch.stack([t.detach() for t in tensors])
+    for k, t in enumerate(tensors):
+        t.data = stack[k]
+    return stack
+
+
+@dataclass
+class MLPStack:
+    """K `MLP`s of one shape as stacked tensors, [K, out, in] weights and [K, out] biases, and
+    their gradients, of which the networks' parameters and `.grad`s are the slices."""
+
+    weights: list[Tensor]
+    biases: list[Tensor]
+    weight_grads: list[Tensor]
+    bias_grads: list[Tensor]
+    n_extra: int
+    join: int
+    tanh: bool
+
+    @property
+    def params(self) -> list[Tensor]:
+        """Weights and biases, layer by layer: the order of `MLP.parameters()`."""
+        return [t for pair in zip(self.weights, self.biases, strict=True) for t in pair]
+
+
+def stack_mlps(mlps: Sequence[MLP]) -> MLPStack:
+    """Move the parameters of `mlps` (one shape) into an `MLPStack`, with zero gradients that
+    `FixedBatchPass.backward` writes and an optimiser reads. Parameters must afterwards be
+    updated in place (optimisers, Polyak and `load_state_dict` do), not replaced."""
+    first = mlps[0]
+    stacks = []
+    for name in ("weight", "bias"):
+        for i in range(len(first.layers)):
+            params = [getattr(m.layers[i], name) for m in mlps]
+            stack = _stack(params)
+            grad = torch.zeros_like(stack)
+            for k, p in enumerate(params):
+                p.grad = grad[k]
+            stacks.append((stack, grad))
+    n = len(first.layers)
+    return MLPStack(
+        weights=[s for s, _ in stacks[:n]],
+        biases=[s for s, _ in stacks[n:]],
+        weight_grads=[g for _, g in stacks[:n]],
+        bias_grads=[g for _, g in stacks[n:]],
+        n_extra=first.n_extra,
+        join=first.join,
+        tanh=first.tanh,
+    )
+
+
 class FixedBatchPass:
-    """An `MLP`'s forward and backward passes, written out by hand, on batches of one fixed
-    size, in preallocated buffers and without autograd (call under torch.no_grad()).
+    """An `MLPStack`'s forward and backward passes, written out by hand, on [K, batch, .]
+    inputs of one fixed batch size, in preallocated buffers and without autograd (call under
+    torch.no_grad()).
 
     This is where the speed is: at 64-64, these passes and `FusedAdam` cut DDPG's update to two
     thirds of its time through autograd and torch.optim (the tests check both against those).
     Each layer's input is one buffer: the layer below writes its output straight into its
     columns, followed by the extra input's columns at `join`, so no concatenation is needed.
-    Parameter gradients go into each parameter's `.grad`, which the caller preallocates and an
-    optimiser reads. The parameters must be updated in place (optimisers, Polyak and
-    `load_state_dict` do), not replaced.
+    Parameter gradients go into the stack's gradient tensors.
     """
 
-    def __init__(self, mlp: MLP, batch_size: int) -> None:
-        # Held here because fetching parameters through nn.Module attributes is slow.
-        self.weights = [layer.weight for layer in mlp.layers]
-        self.biases = [layer.bias for layer in mlp.layers]
-        self._weights_t = [w.t() for w in self.weights]
-        self.n_extra, self.join, self.tanh = mlp.n_extra, mlp.join, mlp.tanh
-        self.inputs = [torch.zeros(batch_size, w.shape[1]) for w in self.weights]
+    def __init__(self, stack: MLPStack, batch_size: int) -> None:
+        self.stack = stack
+        k = stack.weights[0].shape[0]
+        self._weights_t = [w.transpose(1, 2) for w in stack.weights]
+        self.n_extra, self.join, self.tanh = stack.n_extra, stack.join, stack.tanh
+        self.inputs = [torch.zeros(k, batch_size, w.shape[2]) for w in stack.weights]
         """Each layer's input: the previous layer's ReLU output (the network input for layer 0),
         then the extra input's columns at layer `join`."""
-        self.output = torch.zeros(batch_size, self.weights[-1].shape[0])
+        self.output = torch.zeros(k, batch_size, stack.weights[-1].shape[1])
         n_main = [
-            w.shape[1] - (self.n_extra if i == self.join else 0) for i, w in enumerate(self.weights)
+            w.shape[2] - (self.n_extra if i == self.join else 0)
+            for i, w in enumerate(stack.weights)
         ]
-        self._main = [x[:, :n] for x, n in zip(self.inputs, n_main, strict=True)]
-        self._extra = self.inputs[self.join][:, n_main[self.join] :]
-        self._grad_main = [torch.zeros(batch_size, n) for n in n_main]
-        self._grad_extra = torch.zeros(batch_size, self.n_extra)
+        self._main = [x[:, :, :n] for x, n in zip(self.inputs, n_main, strict=True)]
+        self._extra = self.inputs[self.join][:, :, n_main[self.join] :]
+        self._grad_main = [torch.zeros(k, batch_size, n) for n in n_main]
+        self._grad_extra = torch.zeros(k, batch_size, self.n_extra)
         self._grad_output = torch.zeros_like(self.output)
-        self._grad_weight_0_t = torch.zeros(self.weights[0].shape[1], self.weights[0].shape[0])
+        self._grad_weight_0_t = torch.zeros_like(self._weights_t[0])
+        # The forward products, chosen so that each network of a stack computes what it would
+        # alone, bit for bit, and a lone one what it did before stacks existed. One network, or
+        # one observation each (acting): torch.mm per network, since bmm computes products
+        # under 400 multiply-adds in a loop of its own where mm calls MKL. Otherwise one bmm,
+        # but a one-column layer (the critic's output) as the row out^T = w x^T, which MKL's
+        # batched kernel rounds as mm rounds x w^T (where it rounds x w^T otherwise).
+        outs = [*self._main[1:], self.output]
+        biases = [b.unsqueeze(1) for b in stack.biases]
+        layers = list(zip(self.inputs, self._weights_t, outs, biases, strict=True))
+        self._outs, self._biases = outs, biases
+        if k == 1 or batch_size == 1:
+            self._mm, self._addmm = torch.mm, torch.addmm
+            self._products = [[tuple(t[j] for t in layer) for j in range(k)] for layer in layers]
+        else:
+            self._mm, self._addmm = torch.bmm, torch.baddbmm
+            self._products = [
+                [(w_t.transpose(1, 2), x.transpose(1, 2), out.view(k, 1, batch_size), bias)]
+                if w_t.shape[2] == 1
+                else [(x, w_t, out, bias)]
+                for x, w_t, out, bias in layers
+            ]
+        """Per layer, the (left, right, out, bias) of its products left @ right -> out."""
 
     def forward(self, x: Tensor, extra: Tensor | None = None) -> Tensor:
-        """The network's output (the `output` buffer, valid until the next forward)."""
+        """The networks' outputs (the `output` buffer, valid until the next forward)."""
         self._main[0].copy_(x)
         if self.n_extra:
             self._extra.copy_(extra)
-        w_t, b = self._weights_t, self.biases
-        for i in range(len(w_t) - 1):
-            # one pass for bias and ReLU after the product: addmm would first copy the bias
+        for i in range(len(self._products) - 1):
+            for left, right, product, _ in self._products[i]:
+                self._mm(left, right, out=product)
+            # one pass for bias and ReLU after the products: addmm would first copy the bias
             # into the output (a pass of its own), then relu_ make another
-            _add_relu_(torch.mm(self.inputs[i], w_t[i], out=self._main[i + 1]), b[i])
-        torch.addmm(b[-1], self.inputs[-1], w_t[-1], out=self.output)
+            _add_relu_(self._outs[i], self._biases[i])
+        for left, right, product, bias in self._products[-1]:
+            self._addmm(bias, left, right, out=product)
         return self.output.tanh_() if self.tanh else self.output
 
     def backward(
         self, grad_output: Tensor, param_grads: bool = True, extra_grad: bool = False
     ) -> Tensor:
         """Back-propagate dL/d(output) through the last forward: dL/dW and dL/db into the
-        parameters' .grad if param_grads; returns the dL/d(extra) buffer, filled if extra_grad.
+        stack's gradients if param_grads; returns the dL/d(extra) buffer, filled if extra_grad.
         It goes down only as far as these need (without param_grads, to layer `join`)."""
         g = grad_output
         if self.tanh:
             g = torch.ops.aten.tanh_backward.grad_input(
                 g, self.output, grad_input=self._grad_output
             )
+        s = self.stack
         lowest = 0 if param_grads else self.join
-        for i in range(len(self.weights) - 1, lowest - 1, -1):
-            w, b = self.weights[i], self.biases[i]
+        for i in range(len(s.weights) - 1, lowest - 1, -1):
+            w = s.weights[i]
             if param_grads:
                 if i == 0:  # for a narrow input MKL computes x^T g far faster than g^T x
-                    torch.mm(self.inputs[0].t(), g, out=self._grad_weight_0_t)
-                    w.grad.copy_(self._grad_weight_0_t.t())
-                else:
-                    torch.mm(g.t(), self.inputs[i], out=w.grad)
-                torch.sum(g, 0, out=b.grad)
-            n_main = self._main[i].shape[1]
+                    torch.bmm(self.inputs[0].transpose(1, 2), g, out=self._grad_weight_0_t)
+                    s.weight_grads[0].copy_(self._grad_weight_0_t.transpose(1, 2))
+                else:  # matmul: for a one-column layer it rounds each network's as mm would
+                    product = torch.matmul if w.shape[1] == 1 else torch.bmm
+                    product(g.transpose(1, 2), self.inputs[i], out=s.weight_grads[i])
+                torch.sum(g, 1, out=s.bias_grads[i])
+            n_main = self._main[i].shape[2]
             if extra_grad and i == self.join:
-                torch.mm(g, w[:, n_main:], out=self._grad_extra)
+                torch.bmm(g, w[:, :, n_main:], out=self._grad_extra)
             if i > lowest:
-                grad = torch.mm(g, w[:, :n_main], out=self._grad_main[i])
+                grad = torch.bmm(g, w[:, :, :n_main], out=self._grad_main[i])
                 # ReLU's backward: pass the gradient where the layer's input (a ReLU output) > 0.
                 g = torch.ops.aten.threshold_backward.grad_input(
                     grad, self._main[i], 0.0, grad_input=grad
@@ -115,28 +202,47 @@ class FusedAdam:
     """Adam (Kingma & Ba 2015) with L2 weight decay, as torch.optim.Adam(fused=True) computes
     it, in one call of torch's fused kernel per step: on networks this small torch.optim's
     bookkeeping around that kernel costs more than the kernel (a fifth of an update at 64-64).
-    It reads the gradients from the parameters' .grad."""
+    It reads the gradients from the parameters' .grad.
 
-    def __init__(
-        self, params: Iterable[nn.Parameter], lr: float, weight_decay: float = 0.0
-    ) -> None:
+    `FusedAdam.stack` makes one optimiser of several (one per learner of a batch): its step is
+    one kernel call on all their tensors, each as its own step would take it (the kernel
+    rounds a tensor's tail otherwise than its vectorised body, so a stacked [K, ...] tensor
+    would not round as its slices), and each can still step alone."""
+
+    def __init__(self, params: Iterable[Tensor], lr: float, weight_decay: float = 0.0) -> None:
         self.params = list(params)
         self.lr, self.weight_decay = lr, weight_decay
         self.exp_avgs = [torch.zeros_like(p) for p in self.params]
         self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
         self.steps = torch.zeros(())
         """Steps taken, shared by all parameters (the kernel takes it once per parameter)."""
+        self._counts = self.steps
+        """What `step` increments: `steps`, or a stack's members' `steps` as one tensor."""
+        self._steps = [self.steps] * len(self.params)
+
+    @classmethod
+    def stack(cls, optimizers: Sequence[FusedAdam]) -> FusedAdam:
+        """One optimiser stepping all of `optimizers` (of one lr and weight decay) at once; their
+        step counts become slices of one tensor, incremented in one call."""
+        stacked = cls([], optimizers[0].lr, optimizers[0].weight_decay)
+        stacked._counts = _stack([o.steps for o in optimizers])
+        for o in optimizers:
+            stacked.params += o.params
+            stacked.exp_avgs += o.exp_avgs
+            stacked.exp_avg_sqs += o.exp_avg_sqs
+            stacked._steps += [o.steps] * len(o.params)
+        return stacked
 
     @torch.no_grad()
     def step(self) -> None:
-        self.steps.add_(1.0)
+        self._counts.add_(1.0)
         torch._fused_adam_(
             self.params,
             [p.grad for p in self.params],
             self.exp_avgs,
             self.exp_avg_sqs,
             [],
-            [self.steps] * len(self.params),
+            self._steps,
             lr=self.lr,
             beta1=0.9,
             beta2=0.999,
@@ -159,64 +265,136 @@ class FusedAdam:
 
 
 class KernelSteps:
-    """What a `DDPG` agent with config.kernels computes with its networks, through
-    `FixedBatchPass`es of them and its `FusedAdam` optimisers: `act` is `DDPG.predict` for one
-    observation; `td_target`, `critic_step` and `actor_step` are `DDPG.td_target`,
-    `DDPG._critic_step` and `DDPG._actor_step`. Results are buffers that the next call of the
-    same method overwrites."""
+    """What K `DDPG` agents of one config (but for their seeds) and spaces compute with their
+    networks, through `FixedBatchPass`es of their stacked networks and stacked `FusedAdam`s:
+    `act` is `DDPG.predict` for one observation each, `update` is `DDPG.update` for those of
+    them that are due, `td_target` is `DDPG.td_target`. Each agent keeps its own generators,
+    replay buffer and counters; `update` draws from each due agent's as its solo update would.
+    Results are buffers that the next call of the same method overwrites.
 
-    def __init__(self, agent: DDPG) -> None:
-        c = self.config = agent.config
-        self.generator = agent.generator
-        self.actor_optimizer, self.critic_optimizer = agent.actor_optimizer, agent.critic_optimizer
-        for p in [*agent.actor.parameters(), *agent.critic.parameters()]:
-            p.grad = torch.zeros_like(p)  # written by FixedBatchPass.backward, read by FusedAdam
-        batch = c.batch_size
-        self._actor_pass = FixedBatchPass(agent.actor, batch)
-        self._critic_passes = [FixedBatchPass(q, batch) for q in agent.critic]
-        self._actor_target_pass = FixedBatchPass(agent.actor_target, batch)
-        self._critic_target_passes = [FixedBatchPass(q, batch) for q in agent.critic_target]
-        self._act_pass = FixedBatchPass(agent.actor, 1)
-        self._target = torch.zeros(batch, 1)
-        self._grad_q = torch.zeros(batch, 1)
-        self._target_policy_noise = torch.zeros(batch, agent.act_dim)
+    Building it moves the agents' parameters, gradients and Adam moments into the stacks (their
+    values kept), so an agent belongs to the `KernelSteps` built last with it."""
+
+    def __init__(self, agents: Sequence[DDPG]) -> None:
+        self.agents = list(agents)
+        c = self.config = agents[0].config
+        shape = (c, agents[0].obs_dim, agents[0].act_dim)
+        if any((a.config, a.obs_dim, a.act_dim) != shape for a in agents):
+            raise ValueError("the learners of a batch need one config and one pair of spaces")
+        n_critics = len(agents[0].critic)
+        self.actor = stack_mlps([a.actor for a in agents])
+        self.critics = [stack_mlps([a.critic[i] for a in agents]) for i in range(n_critics)]
+        self.actor_target = stack_mlps([a.actor_target for a in agents])
+        self.critic_targets = [
+            stack_mlps([a.critic_target[i] for a in agents]) for i in range(n_critics)
+        ]
+        self.actor_optimizer = FusedAdam.stack([a.actor_optimizer for a in agents])
+        self.critic_optimizer = FusedAdam.stack([a.critic_optimizer for a in agents])
+        online = [self.actor, *self.critics]
+        targets = [self.actor_target, *self.critic_targets]
+        self._online = [p for s in online for p in s.params]
+        self._targets = [p for s in targets for p in s.params]
+        k, batch, obs_dim, act_dim = len(agents), c.batch_size, agents[0].obs_dim, agents[0].act_dim
+        self._actor_pass = FixedBatchPass(self.actor, batch)
+        self._critic_passes = [FixedBatchPass(q, batch) for q in self.critics]
+        self._actor_target_pass = FixedBatchPass(self.actor_target, batch)
+        self._critic_target_passes = [FixedBatchPass(q, batch) for q in self.critic_targets]
+        self._act_pass = FixedBatchPass(self.actor, 1)
+        self.batch = tuple(torch.zeros(k, batch, n) for n in (obs_dim, act_dim, 1, obs_dim, 1))
+        """(obs, actions, rewards, next_obs, nonterminal) of every agent's minibatch."""
+        self._rows = [tuple(t[i] for t in self.batch) for i in range(k)]
+        self._target = torch.zeros(k, batch, 1)
+        self._grad_q = torch.zeros(k, batch, 1)
+        self._target_policy_noise = torch.zeros(k, batch, act_dim)
+        self._noise_rows = list(self._target_policy_noise)
+        self._obs = torch.zeros(k, obs_dim)
+        self._obs_rows = self._obs.numpy()  # numpy's row assignment casts and is fast
+        for i, agent in enumerate(agents):
+            agent.index, agent._kernels = i, self
 
     @torch.no_grad()
-    def act(self, obs: Tensor) -> NDArray[np.float32]:
-        """mu(obs) for one observation."""
-        return self._act_pass.forward(obs)[0].numpy().copy()
+    def act(self, observations: Mapping[int, ArrayLike]) -> NDArray[np.float32]:
+        """mu(obs) of every agent, [K, act_dim], for `observations` by agent index (the other
+        agents' rows are for their last observations)."""
+        for i, obs in observations.items():
+            self._obs_rows[i] = obs
+        return self._act_pass.forward(self._obs.unsqueeze(1))[:, 0].numpy().copy()
 
     @torch.no_grad()
-    def td_target(self, rewards: Tensor, next_obs: Tensor, nonterminal: Tensor) -> Tensor:
+    def update(self, due: Sequence[int]) -> list[dict[str, Tensor]]:
+        """`DDPG.update` of the agents at indices `due`: each samples its own minibatch; all
+        K are computed together (the others' results are thrown away); returns their losses.
+        When every agent is due and all have taken the same number of steps, each optimiser
+        and the Polyak update make one call for all; otherwise each due agent's own."""
+        agents = self.agents
+        for i in due:
+            agents[i].buffer.sample(agents[i].rng, out=self._rows[i])
+        together = len(due) == len(agents) and len({a.n_updates for a in agents}) == 1
+        obs, actions, rewards, next_obs, nonterminal = self.batch
+        target = self.td_target(rewards, next_obs, nonterminal, due)
+        critic_losses = self._critic_step(obs, actions, target, due, together)
+        losses = {i: {"critic_loss": critic_losses[i]} for i in due}
+        for i in due:
+            agents[i].n_updates += 1
+        moved = [i for i in due if agents[i].n_updates % self.config.policy_delay == 0]
+        if moved:
+            actor_losses = self._actor_step(obs, moved, together)
+            if together:
+                torch._foreach_lerp_(self._targets, self._online, self.config.tau)
+            for i in moved:
+                if not together:
+                    agents[i].soft_update()
+                losses[i]["actor_loss"] = actor_losses[i]
+        return [losses[i] for i in due]
+
+    @torch.no_grad()
+    def td_target(
+        self, rewards: Tensor, next_obs: Tensor, nonterminal: Tensor, due: Sequence[int]
+    ) -> Tensor:
+        """`DDPG.td_target` of every agent on [K, batch, .] tensors; target policy noise is
+        drawn from the generators of the agents `due` only."""
         c = self.config
         next_actions = self._actor_target_pass.forward(next_obs)
         if c.target_policy_noise > 0.0:
-            noise = self._target_policy_noise.normal_(
-                0.0, c.target_policy_noise, generator=self.generator
-            )
+            for i in due:
+                self._noise_rows[i].normal_(
+                    0.0, c.target_policy_noise, generator=self.agents[i].generator
+                )
+            noise = self._target_policy_noise
             next_actions.add_(noise.clamp_(-c.target_noise_clip, c.target_noise_clip))
             next_actions.clamp_(-1.0, 1.0)
         q1, *q2 = (q.forward(next_obs, next_actions) for q in self._critic_target_passes)
         next_q = torch.minimum(q1, q2[0], out=self._target) if q2 else q1
         return torch.addcmul(rewards, nonterminal, next_q, value=c.gamma, out=self._target)
 
-    @torch.no_grad()
-    def critic_step(self, obs: Tensor, actions: Tensor, target: Tensor) -> Tensor:
+    def _step(self, stacked: FusedAdam, own: str, due: Sequence[int], together: bool) -> None:
+        if together:
+            stacked.step()
+        else:
+            for i in due:
+                getattr(self.agents[i], own).step()
+
+    def _critic_step(
+        self, obs: Tensor, actions: Tensor, target: Tensor, due: Sequence[int], together: bool
+    ) -> list[Tensor]:
+        """An Adam step of the due agents' critics on their mean squared TD errors; returns
+        every agent's sum of those errors."""
         batch = 1.0 / self.config.batch_size
         critic_losses = []
         for q in self._critic_passes:
             error = torch.sub(q.forward(obs, actions), target, out=self._grad_q)
-            critic_losses.append(error.square().mean())
+            critic_losses.append(error.square().mean((1, 2)))
             q.backward(error.mul_(2.0 * batch))  # d mean(error^2) / dQ
-        self.critic_optimizer.step()
-        return sum(critic_losses[1:], critic_losses[0])
+        self._step(self.critic_optimizer, "critic_optimizer", due, together)
+        return list(sum(critic_losses[1:], critic_losses[0]).unbind())
 
-    @torch.no_grad()
-    def actor_step(self, obs: Tensor) -> Tensor:
+    def _actor_step(self, obs: Tensor, due: Sequence[int], together: bool) -> list[Tensor]:
+        """An Adam step of the due agents' actors on -mean Q(s, mu(s)) of the (first) critic;
+        returns every agent's loss."""
         batch = 1.0 / self.config.batch_size
         q = self._critic_passes[0]
-        loss = -q.forward(obs, self._actor_pass.forward(obs)).mean()
+        loss = -q.forward(obs, self._actor_pass.forward(obs)).mean((1, 2))
         dq_da = q.backward(self._grad_q.fill_(-batch), param_grads=False, extra_grad=True)
         self._actor_pass.backward(dq_da)
-        self.actor_optimizer.step()
-        return loss
+        self._step(self.actor_optimizer, "actor_optimizer", due, together)
+        return list(loss.unbind())

@@ -1,10 +1,11 @@
 """The paper's four-model experiment: parent system or not, orthant or forward reward.
 
-p+or (parent + orthant reward), or, p+for and for are each trained over several seeds; every run
-is one `train` call, farmed out to a local process pool (default) or to Ray. The table gives,
-per model, the steps until the unassisted policy first walks `threshold` metres in 10 s and the
-final unassisted figures, as mean and 95 % confidence interval over seeds; the figure is the mean
-learning curves with confidence bands (the paper's Fig. 5).
+p+or (parent + orthant reward), or, p+for and for are each trained over several seeds; by default
+each model's seeds train together in one batch (`train_seeds`), and the batches are farmed out to
+a local process pool (default) or to Ray, one task each (or, without `batch`, one per run). The
+table gives, per model, the steps until the unassisted policy first walks `threshold` metres in
+10 s and the final unassisted figures, as mean and 95 % confidence interval over seeds; the
+figure is the mean learning curves with confidence bands (the paper's Fig. 5).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from scipy import stats
 from rl.learning.config import TrainConfig
 from rl.learning.evaluation import evaluate_run
 from rl.learning.run_dir import RunDir
-from rl.learning.trainer import train
+from rl.learning.trainer import train_seeds
 from rl.profiles import profile
 
 __all__ = [
@@ -67,13 +68,20 @@ TABLE_METRICS = (
 )
 
 
-def _run_one(config: TrainConfig, out: str, overwrite: bool = False) -> dict[str, Any]:
-    """One training run and its evaluation (module level, so that process pools can pickle it)."""
-    train(config, out, progress=False, overwrite=overwrite)
-    best = RunDir(out).policy_path(best=True).exists()  # absent if every evaluation fell
-    result = evaluate_run(out, episodes=EVALUATION_STARTS, seed=config.seed, best=best)
-    result["in_band"] = float(result.get("in_band", False))
-    return result
+def _run_seeds(
+    config: TrainConfig, seeds: Sequence[int], out: str, overwrite: bool = False
+) -> dict[int, dict[str, Any]]:
+    """One batch of training runs, the seeds of a model, in out/seed<S>, and their evaluations
+    (module level, so that process pools and Ray can pickle it)."""
+    train_seeds(config, seeds, out, progress=False, overwrite=overwrite)
+    results = {}
+    for seed in seeds:
+        run = RunDir.seed_folder(out, seed)
+        best = run.joinpath(RunDir.BEST_POLICY).exists()  # absent if every evaluation fell
+        result = evaluate_run(run, episodes=EVALUATION_STARTS, seed=seed, best=best)
+        result["in_band"] = float(result.get("in_band", False))
+        results[seed] = result
+    return results
 
 
 EVALUATION_STARTS = 20
@@ -91,6 +99,7 @@ def run_experiment(
     threshold: float | None = None,
     progress: Callable[[str], None] | None = None,
     overwrite: bool = False,
+    batch: bool = True,
 ) -> dict[str, Any]:
     """Train every model with seeds 0..seeds-1 and summarise.
 
@@ -104,6 +113,9 @@ def run_experiment(
     overwrite
         Replace runs that the folders already hold; without it, RunExistsError before any
         training starts.
+    batch
+        Train each model's seeds together, one process or Ray task per model (`train_seeds`);
+        False: one per run.
     """
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, got {seeds}")
@@ -111,14 +123,14 @@ def run_experiment(
     if unknown:
         raise ValueError(f"unknown model(s) {', '.join(unknown)}; choose from {', '.join(MODELS)}")
     out = Path(out)
+    groups = [tuple(range(seeds))] if batch else [(seed,) for seed in range(seeds)]
     jobs = [
-        (model, seed, replace(base, seed=seed, **MODELS[model]), str(out / model / f"seed{seed}"))
+        (model, group, replace(base, **MODELS[model]), str(out / model))
         for model in models
-        for seed in range(seeds)
+        for group in groups
     ]
-    if not overwrite:
-        for _, _, _, path in jobs:
-            RunDir.create(path)  # refuses a folder that holds a run, before anything trains
+    if not overwrite:  # refuses a folder that holds a run, before anything trains
+        RunDir.create_all(RunDir.seed_folder(out / m, s) for m in models for s in range(seeds))
     results = _dispatch(jobs, backend, workers, address, progress, overwrite)
     summary = summarise_experiment(out, models, seeds, base.robot, threshold, results)
     return summary
@@ -126,16 +138,21 @@ def run_experiment(
 
 def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tuple[str, int], dict]:
     results: dict[tuple[str, int], dict] = {}
+
+    def collect(model: str, batch: dict[int, dict]) -> None:
+        for seed, result in batch.items():
+            results[model, seed] = result
+        if progress:
+            progress(f"finished {model} seed{'s' if len(batch) > 1 else ''} {_seeds(batch)}")
+
     if backend == "local":
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
             futures = {
-                pool.submit(_run_one, config, path, overwrite): (m, s)
-                for m, s, config, path in jobs
+                pool.submit(_run_seeds, config, group, path, overwrite): model
+                for model, group, config, path in jobs
             }
-            for future, key in futures.items():
-                results[key] = future.result()
-                if progress:
-                    progress(f"finished {key[0]} seed {key[1]}")
+            for future, model in futures.items():
+                collect(model, future.result())
     elif backend == "ray":
         try:
             import ray
@@ -152,15 +169,20 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
             )
         else:
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-        task = ray.remote(_run_one)
-        refs = {task.remote(config, path, overwrite): (m, s) for m, s, config, path in jobs}
-        for ref, key in refs.items():
-            results[key] = ray.get(ref)
-            if progress:
-                progress(f"finished {key[0]} seed {key[1]}")
+        task = ray.remote(_run_seeds)
+        refs = {
+            task.remote(config, group, path, overwrite): model
+            for model, group, config, path in jobs
+        }
+        for ref, model in refs.items():
+            collect(model, ray.get(ref))
     else:
         raise ValueError(f'backend must be "local" or "ray", got {backend!r}')
     return results
+
+
+def _seeds(batch: dict[int, dict]) -> str:
+    return ",".join(str(seed) for seed in batch)
 
 
 BOOTSTRAP = 10_000
@@ -262,7 +284,9 @@ def summarise_experiment(
     best: Curves = {}
     for model in models:
         runs = [results[model, seed] for seed in range(seeds)]
-        progress = [out / model / f"seed{seed}" / "progress.csv" for seed in range(seeds)]
+        progress = [
+            RunDir.seed_folder(out / model, seed) / RunDir.PROGRESS for seed in range(seeds)
+        ]
         curves[model] = [read_curve(path) for path in progress]
         best[model] = [best_so_far(path) for path in progress]
         records = [walking_record(path, threshold) for path in progress]

@@ -13,6 +13,9 @@ A run folder holds
 | `best_policy.pt`     | the policy of the best multi-start unassisted evaluation so far          |
 | `tensorboard/`       | TensorBoard scalars                                                      |
 
+Runs of several seeds trained together (`guidewalk train --seeds`) each have such a folder,
+OUT/seed<S> (`RunDir.seed_folder`).
+
 A folder that already holds a run is never written into by a new run: `RunDir.create` refuses
 unless asked to overwrite, and then clears the run's files first, so what is left never mixes
 two runs.
@@ -101,6 +104,21 @@ class RunDir:
             run.clear()
         run.path.mkdir(parents=True, exist_ok=True)
         return run
+
+    @classmethod
+    def create_all(cls, paths: Iterable[str | Path], overwrite: bool = False) -> list[RunDir]:
+        """`create` of each of `paths`, all checked before any is made or cleared."""
+        runs = [cls(path) for path in paths]
+        if not overwrite:
+            for run in runs:
+                if run.holds_run():
+                    cls.create(run.path)  # raises RunExistsError
+        return [cls.create(run.path, overwrite) for run in runs]
+
+    @staticmethod
+    def seed_folder(out: str | Path, seed: int) -> Path:
+        """The run folder of `seed` among runs of several seeds in `out`."""
+        return Path(out) / f"seed{seed}"
 
     def clear(self) -> None:
         for name in self.FILES:

@@ -8,12 +8,19 @@ tensors and plain data (`rl.learning.run_dir`): the agent with its replay buffer
 the schedule, the training environment mid-episode (MuJoCo's own state, `WalkerEnv.
 episode_state`), counters; so `resume` continues exactly where it stopped: with the same seed, a
 resumed run's learning curve equals an uninterrupted one on CPU.
+
+`run_batch` trains several runs together, one seed each (`train_seeds`, `guidewalk train
+--seeds`): their agents form one `DDPGBatch`, their environments are stepped in turn, and each
+run evaluates, withdraws its own help, writes its own folder and checkpoints as it would alone.
+A single run is a batch of one.
 """
 
 from __future__ import annotations
 
 import copy
+import re
 import time
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -26,7 +33,7 @@ from tqdm import tqdm
 from controllers.parent import ParentSystem, body_properties, tune_parent
 from controllers.schedules import Schedule, make_schedule
 from rl.learning.config import TrainConfig, env_description, make_env
-from rl.learning.ddpg import DDPG
+from rl.learning.ddpg import DDPG, DDPGBatch
 from rl.learning.evaluation import (
     Rollout,
     evaluate_policy,
@@ -35,8 +42,17 @@ from rl.learning.evaluation import (
     summarise,
 )
 from rl.learning.run_dir import CheckpointError, RunDir
+from toolbox.errors import GuidewalkError
 
-__all__ = ["Trainer", "parent_system", "train"]
+__all__ = [
+    "SeedListError",
+    "Trainer",
+    "parent_system",
+    "parse_seeds",
+    "run_batch",
+    "train",
+    "train_seeds",
+]
 
 
 class Trainer:
@@ -93,43 +109,21 @@ class Trainer:
     # -- training ----------------------------------------------------------------------------
 
     def run(self, progress: bool = True) -> dict[str, Any]:
-        """Train to `config.steps`; returns the last evaluation."""
-        c = self.config
-        self.run_dir.write_config(c.to_dict())
-        last: dict[str, Any] = {}
-        with tqdm(
-            total=c.steps, initial=self.step, disable=not progress, unit="step", dynamic_ncols=True
-        ) as bar:
-            while self.step < c.steps:
-                start, begin = time.perf_counter(), self.step
-                for _ in range(min(c.eval_every, c.steps - self.step)):
-                    self._env_step()
-                    bar.update()
-                elapsed = time.perf_counter() - start
-                self.wall_time += elapsed
-                last = self._end_iteration((self.step - begin) / elapsed)
-                bar.set_postfix(
-                    eval_distance=f"{last['eval_distance']:.2f} m",
-                    assistance=f"{last['assistance']:.3f}",
-                )
-                if self.step % c.checkpoint_every < c.eval_every or self.step >= c.steps:
-                    self.save_checkpoint()
-        self.agent.save(self.run_dir.policy_path())
-        return last
+        """Train to `config.steps`; returns the last evaluation (`run_batch` of this run)."""
+        return run_batch([self], progress)[0]
 
-    def _env_step(self) -> None:
-        action = self.agent.act(self.obs, explore=True)
+    def _record(self, action: np.ndarray) -> bool:
+        """Step the environment with `action` and store the transition (and its mirror image);
+        returns whether the agent may update now, which it may not while refilling."""
         next_obs, reward, terminated, truncated, _ = self.env.step(action)
-        transition = (self.obs, action, float(reward), next_obs, terminated, truncated)
         if self.mirror is not None:  # the same step with the legs' roles exchanged
             m = self.mirror
             self.agent.buffer.add(
                 m.obs(self.obs), m.action(action), float(reward), m.obs(next_obs), terminated
             )
-        if self.buffer_emptied and self.agent.buffer.size + 1 < self.config.refill:
-            self.agent.store(*transition)  # refilling: updates resume at `refill` transitions
-        else:
-            self.agent.observe(*transition)
+        # refilling: updates resume at `refill` transitions
+        refilling = self.buffer_emptied and self.agent.buffer.size + 1 < self.config.refill
+        self.agent.store(self.obs, action, float(reward), next_obs, terminated, truncated)
         self.episode_return += float(reward)
         self.step += 1
         if terminated or truncated:
@@ -139,6 +133,7 @@ class Trainer:
             self.obs, _ = self.env.reset()
         else:
             self.obs = next_obs
+        return not refilling
 
     def _end_iteration(self, steps_per_s: float) -> dict[str, Any]:
         evaluation = self.evaluate(assistance=None)
@@ -287,6 +282,113 @@ def parent_system(config: TrainConfig, env: gym.Env) -> ParentSystem:
         strength=c.x0,
         support_only=c.support_only,
     )
+
+
+def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[str, Any]]:
+    """Train `trainers` (runs of one learner config, e.g. seeds) to their `config.steps`
+    together: their agents as one `DDPGBatch`, their environments stepped in turn. Each run's
+    iterations, evaluations, schedule, files and checkpoints are its own, as alone; only the
+    timing columns see the batch. Returns each run's last evaluation ({} if it had no steps
+    left)."""
+    learner = DDPGBatch([t.agent for t in trainers])
+    for t in trainers:
+        t.run_dir.write_config(t.config.to_dict())
+    last: list[dict[str, Any]] = [{} for _ in trainers]
+    iteration: list[tuple[int, int, float] | None] = [None] * len(trainers)
+    """Per run, its current iteration's (first step, last step, start time)."""
+    total, done = sum(t.config.steps for t in trainers), sum(t.step for t in trainers)
+    with tqdm(
+        total=total, initial=done, disable=not progress, unit="step", dynamic_ncols=True
+    ) as bar:
+        while running := [i for i, t in enumerate(trainers) if t.step < t.config.steps]:
+            start = time.perf_counter()
+            for i in running:
+                t = trainers[i]
+                if iteration[i] is None:
+                    end = min(t.step + t.config.eval_every, t.config.steps)
+                    iteration[i] = (t.step, end, start)
+            ticks = min(iteration[i][1] - trainers[i].step for i in running)
+            observations = [t.obs if i in running else None for i, t in enumerate(trainers)]
+            for _ in range(ticks):
+                actions = learner.act(observations, explore=True)
+                learner.train([i for i in running if trainers[i]._record(actions[i])])
+                for i in running:
+                    observations[i] = trainers[i].obs
+                bar.update(len(running))
+            now = time.perf_counter()
+            for i in running:
+                t, (begin, end, started) = trainers[i], iteration[i]
+                if t.step < end:
+                    continue
+                iteration[i] = None
+                t.wall_time += now - started
+                last[i] = row = t._end_iteration((t.step - begin) / (now - started))
+                seed = {} if len(trainers) == 1 else {"seed": t.config.seed}
+                bar.set_postfix(
+                    **seed,
+                    eval_distance=f"{row['eval_distance']:.2f} m",
+                    assistance=f"{row['assistance']:.3f}",
+                )
+                c = t.config
+                if t.step % c.checkpoint_every < c.eval_every or t.step >= c.steps:
+                    t.save_checkpoint()
+    for t in trainers:
+        t.agent.save(t.run_dir.policy_path())
+    return last
+
+
+class SeedListError(GuidewalkError):
+    """A list of seeds that `parse_seeds` cannot read."""
+
+
+_SEED_RANGE = re.compile(r"(\d+)-(\d+)")
+
+
+def parse_seeds(text: str) -> tuple[int, ...]:
+    """The seeds of "N" (0..N-1), "A-B" (A..B) or a comma list such as "0,2,5" (whose items
+    may be ranges too); SeedListError for anything else, an empty list or a repeated seed."""
+    problem = f"seeds are N (0..N-1), A-B (A <= B) or a comma list such as 0,2,5; got {text!r}"
+    text = text.strip()
+    if text.isdigit():
+        seeds: list[int] = list(range(int(text)))
+    else:
+        seeds = []
+        for item in text.split(","):
+            item = item.strip()
+            match = _SEED_RANGE.fullmatch(item)
+            if match and int(match[1]) <= int(match[2]):
+                seeds += range(int(match[1]), int(match[2]) + 1)
+            elif item.isdigit():
+                seeds.append(int(item))
+            else:
+                raise SeedListError(problem)
+    if not seeds or len(set(seeds)) < len(seeds):
+        raise SeedListError(problem)
+    return tuple(seeds)
+
+
+def train_seeds(
+    config: TrainConfig,
+    seeds: Sequence[int],
+    out: str | Path,
+    resume: bool = False,
+    progress: bool = True,
+    overwrite: bool = False,
+) -> dict[int, dict[str, Any]]:
+    """`train` for each of `seeds` at once, in one batch (`run_batch`): seed S's run in
+    out/seed<S> (`RunDir.seed_folder`). With `resume`, each continues from its checkpoint to
+    `config.steps`; a new batch refuses, before writing anything, if a folder holds a run,
+    unless `overwrite`. Returns each seed's last evaluation row."""
+    folders = [RunDir.seed_folder(out, seed) for seed in seeds]
+    if resume:
+        trainers = [Trainer.resume(folder, steps=config.steps) for folder in folders]
+    else:
+        run_dirs = RunDir.create_all(folders, overwrite)
+        trainers = [
+            Trainer(replace(config, seed=seed), run_dir)
+            for seed, run_dir in zip(seeds, run_dirs, strict=True)
+        ]
+    return dict(zip(seeds, run_batch(trainers, progress), strict=True))
 
 
 def train(
