@@ -170,10 +170,16 @@ _INFANT_PLANAR = RobotProfile(
     # evaluations without a fall went 4.83, 7.50 and 14.31 m with "progress",
     # against 6.70, 2.44 and 2.17 m with "final" (README, "The infant's legs").
     distance_reward="none",
-    gait_rewards={"speed": 0.05, "step": 1.0},
+    # How the infant steps, measured on seed 0 at 250k steps (README, "The infant's gait"):
+    # with torques at 100 Hz the feet pattered (15-20 touchdowns/s) or galloped, with the swing
+    # term too (12/s); servos at 50 Hz with the swing term and the stride-based step walked
+    # 2.9 steps/s in steps of 0.55 leg lengths.
+    gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5},
     env_kwargs={
         "reset_noise_scale": 0.02,
-        "reward_targets": {"target_speed": 0.45, "target_step": 0.18},
+        "action_mode": "position",
+        "control_step": 0.02,
+        "reward_targets": {"target_speed": 0.45, "target_step": 0.18, "target_swing": 0.2},
     },
     mirror=True,
     gait_band=_TODDLER,
