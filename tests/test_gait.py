@@ -182,12 +182,13 @@ def test_speed_and_step_terms():
     assert at_target == pytest.approx(1.0)  # 0.5 m/s over 0.01 s, no touchdown
     steps = []
     # landing foot and its travel (m): first landings pay the jump from the other foot, later
-    # ones half their own stride
-    for leg, travel in ((1, 0.2), (0, 0.1), (1, 0.5), (0, 0.4), (1, 0.5)):
+    # ones the smaller of the jump and half their own stride
+    for leg, travel in ((1, 0.2), (0, 0.1), (1, 0.5), (0, 0.65), (1, 0.65)):
         info = {"touchdown": True, "stance": leg}
         terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, travel, False, info)
         steps.append(info["reward_step"])
-    # 0.2 m; a step back; stride 0.3 (0.15 m: 3/4); stride 0.3; stride 0 (standing in place)
+    # 0.2 m; a step back; jump 0.4, stride 0.3 (0.15 m: 3/4); jump 0.15, stride 0.55 (3/4);
+    # stride 0.15 but no jump (a foot brought up beside the other)
     assert steps == pytest.approx([1.0, 0.0, 0.5625, 0.5625, 0.0])
     info = {"touchdown": False}  # standing: no step, no speed
     assert terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, 0.5, False, info) == pytest.approx(0.0)
@@ -205,7 +206,19 @@ def test_a_gallop_earns_little_of_the_step_term():
         info = {"touchdown": True, "stance": leg}
         terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, travel, False, info)
         paid.append(info["reward_step"])
-    assert sum(paid[2:]) == pytest.approx(18 * (0.015 / 0.18) ** 2)  # 3 cm a cycle
+    assert sum(paid[2:]) == pytest.approx(9 * (0.015 / 0.18) ** 2)  # 3 cm a cycle, lead foot
+
+
+def test_a_step_to_limp_earns_half_of_the_step_term():
+    terms = RewardTerms({"step": 1.0}, target_step=0.18)
+    terms.reset((0.0, 0.0, 0.0, 0.0), 0.0)
+    paid = []
+    for k in range(20):  # the left foot steps 18 cm ahead, the right only up beside it
+        leg, travel = k % 2, 0.18 * (k // 2 + 1)
+        info = {"touchdown": True, "stance": leg}
+        terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, travel, False, info)
+        paid.append(info["reward_step"])
+    assert paid[2:] == pytest.approx([0.25, 0.0] * 9)  # a walk of 9-cm steps earns 0.25 each
 
 
 def test_swing_term_charges_a_patter_and_pays_a_swing():

@@ -19,8 +19,8 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 | `speed`    | 1 - abs(v - v*) / v* of the hip's forward speed v over the step, floored at -1:  |
 |            | 1 at the target speed v*, 0 standing or at 2 v*, -1 walking back at v*          |
 | `step`     | at a touchdown, (min(max(s, 0), s*) / s*)^2 of the step length s against the     |
-|            | target s*, where s is half the landing foot's stride (its travel since it last    |
-|            | landed; at its first landing, its distance ahead of the other foot); 0 otherwise |
+|            | target s*, where s is the smaller of the landing foot's jump ahead of the other  |
+|            | foot and half its stride (its travel since it last landed); 0 otherwise          |
 | `swing`    | at a touchdown, min(t, 2 t*) / t* - 1 of the time t the landing foot was off the |
 |            | ground against the target t*: -1 for a foot that never left it, 0 at t*, at most |
 |            | +1; 0 on every other step                                                        |
@@ -40,11 +40,13 @@ kernel about v* is nearly flat there, and policies trained with one stood: READM
 again past v*, against scurrying. Their targets are the environment's `target_speed` and
 `target_step`.
 
-The step is measured by the landing foot's stride, not by the jump from the other foot, because
-a gallop earns the jump: with one foot landing 18 cm ahead of the other and the other landing
-15 cm behind it, every second step is paid in full for 3 cm of progress a cycle (measured: the
-infant's policies galloped, with a step-length symmetry index of 10-20). A stride is symmetric
-by construction: both feet travel what the body does.
+The step is the smaller of the jump and half the stride, because each alone pays a limp. The
+jump pays a gallop: with one foot landing 18 cm ahead of the other and the other landing 15 cm
+behind it, every second step is paid in full for 3 cm of progress a cycle (measured: the
+infant's policies galloped, with a step-length symmetry index of 10-20). Half the stride pays a
+step-to gait, one foot stepping 18 cm ahead and the other only up to it, as a walk of 9-cm
+steps (measured: step-length symmetry indices of 0.7-3.9 on 2 of 5 seeds). In a symmetric walk
+the two are equal.
 
 `swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
 little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds
@@ -234,7 +236,7 @@ class RewardTerms:
         if info["touchdown"]:
             leg = info["stance"]  # the landing foot, now in stance
             last, self._landings[leg] = self._landings[leg], travel
-            step = advance if last is None else 0.5 * (travel - last)
+            step = advance if last is None else min(advance, 0.5 * (travel - last))
             s_target = self.target_step
             ratio = min(max(step, 0.0), s_target) / s_target
             r_step = w_step * ratio * ratio
