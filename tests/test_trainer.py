@@ -277,3 +277,17 @@ def test_every_robot_trains_or_is_refused_in_one_line(
     else:
         err = capsys.readouterr().err
         assert code == 2 and "no learning profile" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_run_keeps_its_environment_when_the_profile_changes():
+    from rl.learning.config import make_env
+
+    # a config.json written before the infant's profile chose servos at 50 Hz
+    old = TrainConfig(robot="infant-planar").to_dict()
+    old["env_kwargs"] = {"reset_noise_scale": 0.02}
+    old.pop("env_complete")
+    env = make_env(TrainConfig.from_dict(old)).unwrapped
+    assert env.action_mode == "torque" and env.dt == pytest.approx(0.01)
+    fresh = make_env(TrainConfig(robot="infant-planar")).unwrapped
+    assert fresh.action_mode == "position" and fresh.dt == pytest.approx(0.02)
+    assert TrainConfig(robot="infant-planar").resolved().env_kwargs["control_step"] == 0.02

@@ -118,7 +118,11 @@ class TrainConfig:
     """Whether balance only holds the pelvis up, from below `balance_height`
     (`ParentSystem(support_only=True)`); None takes the profile's, else False."""
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
-    """Keyword arguments of the environment, over the profile's."""
+    """Keyword arguments of the environment, over the profile's (unless `env_complete`)."""
+    env_complete: bool = False
+    """Whether `env_kwargs` are all the environment's arguments, the profile's merged in once
+    (`resolved`, and so every run's config.json): a run then keeps the environment it was
+    trained in when the profile changes later."""
     ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(hidden=(64, 64)))
     """DDPG's hyperparameters (64-64 networks by default: the compass is a small task)."""
 
@@ -175,7 +179,17 @@ class TrainConfig:
             target_speed=p.target_speed if self.target_speed is None else self.target_speed,
             balance_height=balance_height if self.balance_height is None else self.balance_height,
             support_only=support_only if self.support_only is None else self.support_only,
-            env_kwargs={**p.env_kwargs, **self.env_kwargs},
+            env_kwargs=self.environment_arguments(),
+            env_complete=True,
+        )
+
+    def environment_arguments(self) -> dict[str, Any]:
+        """The environment's keyword arguments: the profile's under `env_kwargs`, or
+        `env_kwargs` alone once complete."""
+        return dict(
+            self.env_kwargs
+            if self.env_complete
+            else {**self.profile().env_kwargs, **self.env_kwargs}
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -194,6 +208,7 @@ class TrainConfig:
         ddpg["hidden"] = tuple(ddpg.get("hidden", (64, 64)))
         values["ddpg"] = DDPGConfig(**ddpg)
         values["x0"] = tuple(values.get("x0", (1.0, 1.0)))
+        values["env_complete"] = True  # a run's: resolved when it was written
         return cls(**values)
 
     def updated(self, changes: Mapping[str, Any]) -> TrainConfig:
@@ -225,10 +240,9 @@ def make_env(
     """The run's environment: its robot's, with its reward, automaton and environment
     arguments (over the profile's), helped by `assistance` (None: unassisted, as every
     evaluation is); `overrides` replace environment arguments (evaluation's start noise)."""
-    p = config.profile()
-    kwargs = {**p.env_kwargs, **config.env_kwargs, **overrides}
+    kwargs = {**config.environment_arguments(), **overrides}
     return gym.make(
-        p.env_id,
+        config.profile().env_id,
         rewards=config.weights(),
         automaton=config.automaton,
         assistance=assistance,
