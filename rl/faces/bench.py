@@ -12,7 +12,7 @@ the third, with every MuJoCo step call timed, the physics time, so that the time
 mj_step's mj_step1/mj_step2 seam (`rl.envs.walker`), so the physics is the time spent in mj_step,
 mj_step1 and mj_step2: the same work as `mj_step(nstep=frame_skip)`, bit for bit, but for one
 extra mj_step1 when the compass's pins swap at a heel strike or its contacts change, which
-counts as physics too. The issue's target is overhead <= 1.3.
+counts as physics too. The target is overhead <= 1.2.
 """
 
 from __future__ import annotations

@@ -395,11 +395,13 @@ def _bench_env(args: argparse.Namespace) -> dict[str, Any]:
     from rl.faces.bench import benchmark
     from rl.profiles import profile
 
-    env_id = profile(args.robot).env_id
+    p = profile(args.robot)  # the environment as the profile trains it
     return {
         "robot": args.robot,
-        "env_id": env_id,
-        **benchmark(env_id, steps=args.steps, repeats=args.repeats, seed=args.seed),
+        "env_id": p.env_id,
+        **benchmark(
+            p.env_id, steps=args.steps, repeats=args.repeats, seed=args.seed, **p.env_kwargs
+        ),
     }
 
 
