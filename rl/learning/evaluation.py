@@ -101,7 +101,7 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     done = False
     info: dict[str, Any] = {}
     steps = both = upright = 0
-    yaw, turned = _yaw(base), 0.0
+    yaw, turned = _yaw(base.body_state().rotation), 0.0
     cos_upright = math.cos(UPRIGHT_TILT)
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
@@ -112,7 +112,7 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
         both += all(base.gait.contacts)
         pelvis = base.body_state()
         upright += pelvis.rotation[2, 2] > cos_upright
-        new_yaw = _yaw(base, pelvis.rotation)
+        new_yaw = _yaw(pelvis.rotation)
         turned += math.remainder(new_yaw - yaw, math.tau)
         yaw = new_yaw
         if info["touchdown"]:
@@ -133,10 +133,10 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     return result
 
 
-def _yaw(base: gym.Env, rotation: np.ndarray | None = None) -> float:
-    """The pelvis's heading: the angle of its x axis in the world's horizontal plane."""
-    r = base.body_state().rotation if rotation is None else rotation
-    return math.atan2(r[1, 0], r[0, 0])
+def _yaw(rotation: np.ndarray) -> float:
+    """The heading of a body of world rotation `rotation`: the angle of its x axis in the
+    world's horizontal plane."""
+    return math.atan2(rotation[1, 0], rotation[0, 0])
 
 
 def evaluate_policy(
