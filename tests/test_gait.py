@@ -181,44 +181,50 @@ def test_speed_and_step_terms():
     at_target = terms((0, 0, 0, 0), 0.005, [0.0], 0.0, False, 0.0, False, info)
     assert at_target == pytest.approx(1.0)  # 0.5 m/s over 0.01 s, no touchdown
     steps = []
-    # landing foot and its travel (m): first landings pay the jump from the other foot, later
-    # ones the smaller of the jump and half their own stride
+    # landing foot and its travel (m): first landings step the jump from the other foot, later
+    # ones the smaller of the jump and half their own stride; each is paid at most the step
+    # before it
     for leg, travel in ((1, 0.2), (0, 0.1), (1, 0.5), (0, 0.65), (1, 0.65)):
         info = {"touchdown": True, "stance": leg}
         terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, travel, False, info)
         steps.append(info["reward_step"])
-    # 0.2 m; a step back; jump 0.4, stride 0.3 (0.15 m: 3/4); jump 0.15, stride 0.55 (3/4);
-    # stride 0.15 but no jump (a foot brought up beside the other)
-    assert steps == pytest.approx([1.0, 0.0, 0.5625, 0.5625, 0.0])
+    # 0.2 m; a step back; jump 0.4, stride 0.3 (0.15 m) after the step back; jump 0.15, stride
+    # 0.55 (0.15 m: 3/4); stride 0.15 but no jump (a foot brought up beside the other)
+    assert steps == pytest.approx([1.0, 0.0, 0.0, 0.5625, 0.0])
     info = {"touchdown": False}  # standing: no step, no speed
     assert terms((0, 0, 0, 0), 0.01, [0.0], 0.0, False, 0.5, False, info) == pytest.approx(0.0)
     with pytest.raises(ValueError, match="target_step"):
         RewardTerms(None, target_step=0.0)
 
 
-def test_a_gallop_earns_little_of_the_step_term():
+def walk_paid(steps: tuple[float, float], cycles: int = 10) -> list[float]:
+    """The step term paid at each landing of a walk whose feet alternate landing the given
+    distances (m) ahead of the other foot."""
     terms = RewardTerms({"step": 1.0}, target_step=0.18)
     terms.reset((0.0, 0.0, 0.0, 0.0), 0.0)
-    paid, lead = [], 0.0
-    for k in range(20):  # the left foot lands 18 cm ahead of the right, the right 15 cm behind
-        lead += 0.03 * (k % 2 == 0)
-        leg, travel = k % 2, lead + (0.18 if k % 2 == 0 else 0.0)
-        info = {"touchdown": True, "stance": leg}
+    paid, travel = [], 0.0
+    for k in range(2 * cycles):
+        travel += steps[k % 2]
+        info = {"touchdown": True, "stance": k % 2}
         terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, travel, False, info)
         paid.append(info["reward_step"])
-    assert sum(paid[2:]) == pytest.approx(9 * (0.015 / 0.18) ** 2)  # 3 cm a cycle, lead foot
+    return paid
 
 
-def test_a_step_to_limp_earns_half_of_the_step_term():
-    terms = RewardTerms({"step": 1.0}, target_step=0.18)
-    terms.reset((0.0, 0.0, 0.0, 0.0), 0.0)
-    paid = []
-    for k in range(20):  # the left foot steps 18 cm ahead, the right only up beside it
-        leg, travel = k % 2, 0.18 * (k // 2 + 1)
-        info = {"touchdown": True, "stance": leg}
-        terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, travel, False, info)
-        paid.append(info["reward_step"])
-    assert paid[2:] == pytest.approx([0.25, 0.0] * 9)  # a walk of 9-cm steps earns 0.25 each
+def test_a_gallop_earns_nothing_of_the_step_term():
+    # the left foot lands 18 cm ahead of the right, the right 15 cm behind it
+    assert walk_paid((0.18, -0.15))[2:] == [0.0] * 18  # each lead step follows a step back
+
+
+def test_a_step_to_limp_earns_nothing_of_the_step_term():
+    # the left foot steps 18 cm ahead, the right only up beside it
+    assert walk_paid((0.18, 0.0))[2:] == [0.0] * 18
+
+
+def test_a_limp_earns_less_of_the_step_term_than_a_walk_over_the_same_ground():
+    limp, walk = walk_paid((0.17, 0.12)), walk_paid((0.145, 0.145))
+    assert limp[2:] == pytest.approx([(0.12 / 0.18) ** 2] * 18)  # the short step, twice
+    assert walk[2:] == pytest.approx([(0.145 / 0.18) ** 2] * 18)
 
 
 def test_swing_term_charges_a_patter_and_pays_a_swing():

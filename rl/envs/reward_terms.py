@@ -18,9 +18,10 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | foot at a touchdown included: over an episode these add up to `distance`          |
 | `speed`    | 1 - abs(v - v*) / v* of the hip's forward speed v over the step, floored at -1:  |
 |            | 1 at the target speed v*, 0 standing or at 2 v*, -1 walking back at v*          |
-| `step`     | at a touchdown, (min(max(s, 0), s*) / s*)^2 of the step length s against the     |
-|            | target s*, where s is the smaller of the landing foot's jump ahead of the other  |
-|            | foot and half its stride (its travel since it last landed); 0 otherwise          |
+| `step`     | at a touchdown, (min(max(p, 0), s*) / s*)^2 against the target step length s*,   |
+|            | where p = min(s, s_prev) pays the step s no more than the step before it, and s  |
+|            | is the smaller of the landing foot's jump ahead of the other foot and half its   |
+|            | stride (its travel since it last landed); 0 otherwise                            |
 | `swing`    | at a touchdown, min(t, 2 t*) / t* - 1 of the time t the landing foot was off the |
 |            | ground against the target t*: -1 for a foot that never left it, 0 at t*, at most |
 |            | +1; 0 on every other step                                                        |
@@ -47,6 +48,12 @@ infant's policies galloped, with a step-length symmetry index of 10-20). Half th
 step-to gait, one foot stepping 18 cm ahead and the other only up to it, as a walk of 9-cm
 steps (measured: step-length symmetry indices of 0.7-3.9 on 2 of 5 seeds). In a symmetric walk
 the two are equal.
+
+Each step is paid no more than the step before it, so that the short step of a limp is paid
+twice. Half the stride already pays a limp's long step only the mean of the two, but that left
+all 5 infant seeds outside the band's step-length symmetry (indices 0.26-0.46, README): a limp of
+17- and 12-cm steps earned 14.5^2 + 12^2 where a walk of 14.5-cm steps earns 2 * 14.5^2. Paid
+min(s_k, s_(k-1)), the limp earns 2 * 12^2, and lengthening the short step pays twice as much.
 
 `swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
 little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds
@@ -111,6 +118,7 @@ class RewardTerms:
         "_orthant",
         "_prev_action",
         "_prev_hip_x",
+        "_prev_step",
         "_prev_travel",
         "_w",
         "dt",
@@ -150,6 +158,7 @@ class RewardTerms:
         self._prev_action: list[float] | None = None
         self._prev_hip_x = 0.0
         self._prev_travel = 0.0
+        self._prev_step: float | None = None
         self._landings: list[float | None] = [None, None]
 
     @property
@@ -167,6 +176,7 @@ class RewardTerms:
             "prev_action": self._prev_action,
             "prev_hip_x": self._prev_hip_x,
             "prev_travel": self._prev_travel,
+            "prev_step": self._prev_step,
             "landings": list(self._landings),
             "orthant": self._orthant.state_dict(),
         }
@@ -175,6 +185,7 @@ class RewardTerms:
         prev = state["prev_action"]
         self._prev_action = None if prev is None else list(prev)
         self._prev_hip_x, self._prev_travel = state["prev_hip_x"], state["prev_travel"]
+        self._prev_step = state["prev_step"]
         self._landings = list(state["landings"])
         self._orthant.load_state_dict(state["orthant"])
 
@@ -183,6 +194,7 @@ class RewardTerms:
         self._prev_action = None
         self._prev_hip_x = hip_x
         self._prev_travel = 0.0
+        self._prev_step = None
         self._landings = [None, None]
 
     def __call__(
@@ -237,8 +249,10 @@ class RewardTerms:
             leg = info["stance"]  # the landing foot, now in stance
             last, self._landings[leg] = self._landings[leg], travel
             step = advance if last is None else min(advance, 0.5 * (travel - last))
+            paid = step if self._prev_step is None else min(step, self._prev_step)
+            self._prev_step = step
             s_target = self.target_step
-            ratio = min(max(step, 0.0), s_target) / s_target
+            ratio = min(max(paid, 0.0), s_target) / s_target
             r_step = w_step * ratio * ratio
         r_swing = 0.0
         if w_swing and info["touchdown"]:
