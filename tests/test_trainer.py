@@ -4,6 +4,7 @@ survive a mistaken train, evaluation."""
 import csv
 import json
 import pickle
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,9 +14,9 @@ import guidewalk
 from rl.learning.config import TrainConfig
 from rl.learning.ddpg import DDPGConfig
 from rl.learning.evaluation import evaluate_run
-from rl.learning.experiment import run_experiment
+from rl.learning.experiment import ExperimentResumeError, run_experiment
 from rl.learning.run_dir import CheckpointError, RunDir, RunExistsError
-from rl.learning.trainer import Trainer, train
+from rl.learning.trainer import Trainer, train, train_seeds
 from rl.profiles import PROFILES, NoProfileError
 from robots.registry import ROBOTS
 
@@ -245,6 +246,21 @@ def test_experiment_refuses_folders_that_hold_runs(tmp_path):
     train(tiny(300), tmp_path / "or" / "seed0", progress=False)
     with pytest.raises(RunExistsError):
         run_experiment(tiny(300), 1, tmp_path, models=("or",))
+
+
+def test_experiment_resume_takes_in_a_models_runs_and_trains_the_rest(tmp_path):
+    made = train_seeds(replace(tiny(300), reward="or", parent="none"), (0,), tmp_path / "or")
+    before = (tmp_path / "or" / "seed0" / "policy.pt").read_bytes()
+    summary = run_experiment(tiny(300), 1, tmp_path, models=("or", "for"), resume=True)
+    assert (tmp_path / "or" / "seed0" / "policy.pt").read_bytes() == before  # not retrained
+    assert made[0]["step"] == 300 and (tmp_path / "for" / "seed0" / "policy.pt").exists()
+    assert summary["table"]["or"]["falls"]["n"] == 1
+    with pytest.raises(ExperimentResumeError, match="differs in mirror"):
+        run_experiment(tiny(300, mirror=True), 1, tmp_path, models=("or",), resume=True)
+    with pytest.raises(ExperimentResumeError, match="some seeds only"):
+        run_experiment(tiny(300), 2, tmp_path, models=("or",), resume=True)
+    with pytest.raises(ValueError, match="choose one"):
+        run_experiment(tiny(300), 1, tmp_path, resume=True, overwrite=True)
 
 
 def test_config_resolves_the_profile_so_old_runs_keep_their_settings():

@@ -205,8 +205,16 @@ def register(
     experiment.add_argument("--workers", type=int, help="local processes (default: cores)")
     experiment.add_argument("--address", help="Ray cluster address (default: a local instance)")
     experiment.add_argument("--out", type=Path, required=True)
-    experiment.add_argument(
+    replace_or_resume = experiment.add_mutually_exclusive_group()
+    replace_or_resume.add_argument(
         "--overwrite", action="store_true", help="replace the runs that --out already holds"
+    )
+    replace_or_resume.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the runs that --out holds (from their checkpoints to --steps; finished "
+        "ones are evaluated again) and train the rest, e.g. an interrupted experiment, or a "
+        "model's runs made by `train --seeds` with the same options",
     )
     experiment.set_defaults(run=_experiment, render=_render_experiment)
 
@@ -670,6 +678,7 @@ def _experiment(args: argparse.Namespace) -> dict[str, Any]:
         progress=lambda message: print(message, file=sys.stderr),
         overwrite=args.overwrite,
         batch=args.batch,
+        resume=args.resume,
     )
 
 

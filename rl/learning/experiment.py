@@ -31,6 +31,7 @@ from rl.profiles import profile
 
 __all__ = [
     "MODELS",
+    "ExperimentResumeError",
     "best_so_far",
     "bootstrap_median",
     "describe",
@@ -69,11 +70,15 @@ TABLE_METRICS = (
 
 
 def _run_seeds(
-    config: TrainConfig, seeds: Sequence[int], out: str, overwrite: bool = False
+    config: TrainConfig,
+    seeds: Sequence[int],
+    out: str,
+    overwrite: bool = False,
+    resume: bool = False,
 ) -> dict[int, dict[str, Any]]:
     """One batch of training runs, the seeds of a model, in out/seed<S>, and their evaluations
     (module level, so that process pools and Ray can pickle it)."""
-    train_seeds(config, seeds, out, progress=False, overwrite=overwrite)
+    train_seeds(config, seeds, out, resume=resume, progress=False, overwrite=overwrite)
     results = {}
     for seed in seeds:
         run = RunDir.seed_folder(out, seed)
@@ -88,6 +93,36 @@ EVALUATION_STARTS = 20
 """Perturbed starts each run's best policy is evaluated from for the table."""
 
 
+class ExperimentResumeError(ValueError):
+    """Runs in an experiment's folder that `resume` cannot continue."""
+
+
+def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> bool:
+    """Whether the folder `out` holds this model's runs of `seeds` to continue (True) or none
+    of them (False); ExperimentResumeError if it holds some only, or a run whose configuration
+    is not `config` with its seed (the budget may differ: resuming extends it)."""
+    folders = [RunDir(RunDir.seed_folder(out, seed)) for seed in seeds]
+    held = [folder.holds_run() for folder in folders]
+    if not any(held):
+        return False
+    if not all(held):
+        missing = [str(seed) for seed, h in zip(seeds, held, strict=True) if not h]
+        raise ExperimentResumeError(
+            f"{out} holds runs of some seeds only (none of {', '.join(missing)}); "
+            f"resume needs all or none of a model's seeds"
+        )
+    for seed, folder in zip(seeds, folders, strict=True):
+        wanted = replace(config, seed=seed).resolved().to_dict()
+        stored = TrainConfig.from_dict(folder.read_config()).to_dict()
+        differ = sorted(k for k in wanted if k != "steps" and wanted[k] != stored.get(k))
+        if differ:
+            raise ExperimentResumeError(
+                f"{folder.path} holds a run of another configuration (differs in "
+                f"{', '.join(differ)}); move it away or use --overwrite"
+            )
+    return True
+
+
 def run_experiment(
     base: TrainConfig,
     seeds: int,
@@ -100,6 +135,7 @@ def run_experiment(
     progress: Callable[[str], None] | None = None,
     overwrite: bool = False,
     batch: bool = True,
+    resume: bool = False,
 ) -> dict[str, Any]:
     """Train every model with seeds 0..seeds-1 and summarise.
 
@@ -116,21 +152,35 @@ def run_experiment(
     batch
         Train each model's seeds together, one process or Ray task per model (`train_seeds`);
         False: one per run.
+    resume
+        Continue the runs that the folders hold, from their checkpoints to `base.steps` (a
+        finished run is only evaluated again), and train the rest: an interrupted experiment
+        goes on, and a model's runs made earlier with the same configuration (`guidewalk train
+        --seeds`) join it. ExperimentResumeError, before anything trains, for a model that
+        holds runs of some of its seeds only or of another configuration.
     """
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, got {seeds}")
+    if resume and overwrite:
+        raise ValueError("resume continues the runs that overwrite would replace: choose one")
     unknown = sorted(set(models) - set(MODELS))
     if unknown:
         raise ValueError(f"unknown model(s) {', '.join(unknown)}; choose from {', '.join(MODELS)}")
     out = Path(out)
     groups = [tuple(range(seeds))] if batch else [(seed,) for seed in range(seeds)]
-    jobs = [
-        (model, group, replace(base, **MODELS[model]), str(out / model))
-        for model in models
-        for group in groups
-    ]
+    jobs = []
+    for model in models:
+        config, folder = replace(base, **MODELS[model]), out / model
+        for group in groups:
+            held = resume and _held(config, group, folder)
+            jobs.append((model, group, config, str(folder), held))
     if not overwrite:  # refuses a folder that holds a run, before anything trains
-        RunDir.create_all(RunDir.seed_folder(out / m, s) for m in models for s in range(seeds))
+        RunDir.create_all(
+            RunDir.seed_folder(path, seed)
+            for _, group, _, path, held in jobs
+            if not held
+            for seed in group
+        )
     results = _dispatch(jobs, backend, workers, address, progress, overwrite)
     summary = summarise_experiment(out, models, seeds, base.robot, threshold, results)
     return summary
@@ -148,8 +198,8 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
     if backend == "local":
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
             futures = {
-                pool.submit(_run_seeds, config, group, path, overwrite): model
-                for model, group, config, path in jobs
+                pool.submit(_run_seeds, config, group, path, overwrite, held): model
+                for model, group, config, path, held in jobs
             }
             for future, model in futures.items():
                 collect(model, future.result())
@@ -171,8 +221,8 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
         task = ray.remote(_run_seeds)
         refs = {
-            task.remote(config, group, path, overwrite): model
-            for model, group, config, path in jobs
+            task.remote(config, group, path, overwrite, held): model
+            for model, group, config, path, held in jobs
         }
         for ref, model in refs.items():
             collect(model, ray.get(ref))
