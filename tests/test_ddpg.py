@@ -12,6 +12,7 @@ import torch
 import torch.nn.functional as F
 from gymnasium.spaces import Box
 
+from rl.envs.mirror import Mirror
 from rl.learning.ddpg import DDPG, MLP, DDPGConfig, OrnsteinUhlenbeckNoise, ReplayBuffer
 from rl.learning.ddpg_kernels import FixedBatchPass, stack_mlps
 
@@ -21,6 +22,12 @@ SPACES = (
     Box(-1.0, 1.0, (ACT_DIM,), np.float32),
 )
 SMALL = {"hidden": (16, 16), "batch_size": 8, "buffer_size": 64, "learning_starts": 10}
+MIRROR = Mirror(  # two legs' values swapped, one lateral value negated
+    np.array([1, 0, 2, 4, 3]),
+    np.array([1, 1, -1, 1, 1], np.float32),
+    np.array([1, 0]),
+    np.array([1, 1], np.float32),
+)
 
 
 def pendulum() -> gym.Env:
@@ -125,14 +132,30 @@ def test_hand_written_backward_matches_autograd(join):
             torch.testing.assert_close(grad_extra, expected[-1])
 
 
+def mirror_error(actor: MLP, obs: torch.Tensor) -> torch.Tensor:
+    """Yu, Turk & Liu's mirror-symmetry loss: mean |mu(s) - M_a mu(M_s s)|^2."""
+    m = MIRROR
+    images = actor(obs[:, m.obs_perm] * torch.from_numpy(m.obs_sign))
+    return (
+        (actor(obs) - images[:, m.act_perm] * torch.from_numpy(m.act_sign)).square().sum(1).mean()
+    )
+
+
+@pytest.mark.parametrize("mirror_loss", [0.0, 4.0])
 @pytest.mark.parametrize("kernels", [True, False])
 @pytest.mark.parametrize("twin_critics", [False, True])
-def test_update_matches_an_autograd_reference(twin_critics, kernels):
-    """One update against the textbook: autograd, F.mse_loss, torch's plain Adam."""
+def test_update_matches_an_autograd_reference(twin_critics, kernels, mirror_loss):
+    """One update against the textbook: autograd, F.mse_loss, torch's plain Adam (and the
+    mirror-symmetry loss written out)."""
     config = DDPGConfig(
-        **SMALL, twin_critics=twin_critics, critic_weight_decay=1e-2, tau=0.1, kernels=kernels
+        **SMALL,
+        twin_critics=twin_critics,
+        critic_weight_decay=1e-2,
+        tau=0.1,
+        kernels=kernels,
+        mirror_loss=mirror_loss,
     )
-    agent = DDPG(SPACES, config, seed=0)
+    agent = DDPG(SPACES, config, seed=0, mirror=MIRROR)
     fill(agent, 30)
     actor, critic = copy.deepcopy(agent.actor), copy.deepcopy(agent.critic)
     actor_target, critic_target = (
@@ -155,7 +178,7 @@ def test_update_matches_an_autograd_reference(twin_critics, kernels):
     critic_opt.zero_grad()
     critic_loss.backward()
     critic_opt.step()
-    actor_loss = -critic[0](obs, actor(obs)).mean()
+    actor_loss = -critic[0](obs, actor(obs)).mean() + mirror_loss * mirror_error(actor, obs)
     actor_opt = torch.optim.Adam(actor.parameters(), config.actor_lr)
     actor_opt.zero_grad()
     actor_loss.backward()
@@ -201,6 +224,29 @@ def test_kernels_match_the_autograd_fallback(make, updates):
             torch.testing.assert_close(loss, theirs[name], rtol=1e-5, atol=1e-6)
     assert fused.rng.bit_generator.state == plain.rng.bit_generator.state
     assert torch.equal(fused.generator.get_state(), plain.generator.get_state())
+
+
+@pytest.mark.parametrize("kernels", [True, False])
+def test_the_mirror_loss_makes_the_policy_symmetric(kernels):
+    obs = torch.from_numpy(np.random.default_rng(2).standard_normal((256, OBS_DIM))).float()
+    errors = []
+    for weight in (0.0, 4.0):
+        config = DDPGConfig(**SMALL, final_init=None, kernels=kernels, mirror_loss=weight)
+        agent = DDPG(SPACES, config, seed=0, mirror=MIRROR)
+        fill(agent, 60)
+        before = float(mirror_error(agent.actor, obs).detach())
+        for _ in range(300):
+            agent.update()
+        errors.append(float(mirror_error(agent.actor, obs).detach()) / before)
+    # measured: the asymmetry grows 200-fold without the loss and falls to 0.045 of its start
+    assert errors[0] > 10.0 and errors[1] < 0.1
+
+
+def test_the_mirror_loss_needs_mirror_maps():
+    with pytest.raises(ValueError, match="mirror maps"):
+        DDPG(SPACES, DDPGConfig(**SMALL, mirror_loss=1.0))
+    with pytest.raises(ValueError, match="mirror_loss"):
+        DDPGConfig(mirror_loss=-1.0)
 
 
 @pytest.mark.parametrize("tau", [0.0, 1.0])

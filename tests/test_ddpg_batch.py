@@ -1,11 +1,14 @@
 """DDPGBatch: K learners on stacked networks, each as it would learn alone (to float32
 rounding, measured here), learners that are not due left alone, compact checkpoints."""
 
+from functools import partial
+
 import numpy as np
 import pytest
 import torch
 from gymnasium.spaces import Box
 
+from rl.envs.mirror import Mirror
 from rl.learning.ddpg import DDPG, DDPGBatch, DDPGConfig
 
 OBS_DIM, ACT_DIM = 4, 2  # the compass's
@@ -14,11 +17,14 @@ SPACES = (
     Box(-1.0, 1.0, (ACT_DIM,), np.float32),
 )
 OPTIONS = {"hidden": (64, 64), "batch_size": 64, "buffer_size": 500, "learning_starts": 10}
+MIRROR = Mirror(  # the legs' angles and rates swapped
+    np.array([1, 0, 3, 2]), np.ones(4, np.float32), np.array([1, 0]), np.ones(2, np.float32)
+)
 
 
 def filled(config: DDPGConfig, seed: int) -> DDPG:
     """An agent of `seed` with 300 random transitions of its own, every fifth one terminal."""
-    agent = DDPG(SPACES, config, seed=seed)
+    agent = DDPG(SPACES, config, seed=seed, mirror=MIRROR)  # used with config.mirror_loss
     rng = np.random.default_rng(100 + seed)
     for i in range(300):
         agent.store(
@@ -43,12 +49,16 @@ def largest_difference(a: DDPG, b: DDPG) -> float:
     )
 
 
-@pytest.mark.parametrize("make", [DDPGConfig, DDPGConfig.td3], ids=["ddpg", "td3"])
+@pytest.mark.parametrize(
+    "make",
+    [DDPGConfig, DDPGConfig.td3, partial(DDPGConfig, mirror_loss=4.0)],
+    ids=["ddpg", "td3", "mirror-loss"],
+)
 def test_each_learner_of_a_batch_follows_its_solo_run(make):
     """K = 4 seeds together against each alone, 1000 updates. Measured largest difference in
-    any parameter, online or target, DDPG and TD3: 0, bit for bit, on this project's machine
-    (MKL on AVX-512); the bound, 1e-4, leaves room for other CPUs' kernels. Each learner draws
-    the same random numbers as alone."""
+    any parameter, online or target, DDPG, TD3 and with the mirror loss: 0, bit for bit, on
+    this project's machine (MKL on AVX-512); the bound, 1e-4, leaves room for other CPUs'
+    kernels. Each learner draws the same random numbers as alone."""
     config = make(**OPTIONS)
     solo = [filled(config, seed) for seed in range(4)]
     for agent in solo:

@@ -263,6 +263,12 @@ def test_experiment_resume_takes_in_a_models_runs_and_trains_the_rest(tmp_path):
         run_experiment(tiny(300), 1, tmp_path, resume=True, overwrite=True)
 
 
+def test_mirroring_a_robot_without_mirror_maps_is_refused(tmp_path):
+    for config in (tiny(100, mirror=True), replace(tiny(100), ddpg=DDPGConfig(mirror_loss=4.0))):
+        with pytest.raises(ValueError, match="compass's environment has no left-right mirror"):
+            Trainer(config, tmp_path, overwrite=True)
+
+
 def test_config_resolves_the_profile_so_old_runs_keep_their_settings():
     config = TrainConfig(robot="infant-planar", steps=1000).resolved()
     assert config.refill == PROFILES["infant-planar"].refill and config.warmup_steps == 200

@@ -456,7 +456,7 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     given = {name: getattr(args, name) for name in _TRAIN_FIELDS if getattr(args, name) is not None}
     if args.schedule_param is not None:
         given["schedule_params"] = dict(args.schedule_param)
-    learner = (args.net, args.learning_starts, args.final_init)
+    learner = (args.net, args.learning_starts, args.final_init, args.mirror_loss)
     if args.td3 or any(option is not None for option in learner):
         given["ddpg"] = _ddpg(args)
     if args.config is None:
@@ -542,6 +542,13 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         help="final layers in U[-3e-3, 3e-3] (Lillicrap's DDPG, the default) or fan-in as the "
         "other layers (TD3, SB3)",
     )
+    parser.add_argument(
+        "--mirror-loss",
+        type=float,
+        metavar="W",
+        help="weight of Yu, Turk & Liu's mirror-symmetry loss on the actor, W mean "
+        "|mu(s) - M mu(M s)|^2 (they use 4; default 0: off); needs a robot with mirror maps",
+    )
 
 
 def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
@@ -566,6 +573,8 @@ def _ddpg(args: argparse.Namespace) -> DDPGConfig:
         options["learning_starts"] = args.learning_starts
     if args.final_init is not None:
         options["final_init"] = None if args.final_init == "fan-in" else 3e-3
+    if args.mirror_loss is not None:
+        options["mirror_loss"] = args.mirror_loss
     return DDPGConfig.td3(**options) if args.td3 else DDPGConfig(**options)
 
 

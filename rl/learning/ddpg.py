@@ -52,6 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 from torch import Tensor, nn
 from tqdm import tqdm
 
+from rl.envs.mirror import Mirror
 from rl.learning.ddpg_kernels import FusedAdam, KernelSteps
 
 __all__ = [
@@ -131,6 +132,11 @@ class DDPGConfig:
     arithmetic many times slower: at 400-300 on InfantPlanar-v0, Adam's step took 0.6 ms
     instead of 0.1 ms, and training ran 124.6 instead of 152.4 steps/s (SB3's DDPG: 89.9 and
     97.7). None leaves torch's setting alone."""
+    mirror_loss: float = 0.0
+    """Weight w of Yu, Turk & Liu's (2018) mirror-symmetry loss on the actor,
+    w mean_batch |mu(s) - M_a mu(M_s s)|^2 with the environment's left-right mirror maps
+    (`rl.envs.mirror`): it asks the policy itself to be symmetric, where mirrored transitions
+    in the buffer only give the critic both sides. They use w = 4; 0 turns it off."""
     kernels: bool = True
     """Hand-written kernels (`rl.learning.ddpg_kernels`) for the update and `act`; False runs
     the same update with torch autograd and torch.optim.Adam (the same Adam: eps after the
@@ -149,6 +155,8 @@ class DDPGConfig:
             raise ValueError(f"tau and gamma must lie in [0, 1], got {self.tau}, {self.gamma}")
         if self.noise not in ("gaussian", "ou"):
             raise ValueError(f'noise must be "gaussian" or "ou", got {self.noise!r}')
+        if not (math.isfinite(self.mirror_loss) and self.mirror_loss >= 0.0):
+            raise ValueError(f"mirror_loss must be >= 0 and finite, got {self.mirror_loss}")
 
     @classmethod
     def td3(cls, **overrides: Any) -> DDPGConfig:
@@ -349,6 +357,10 @@ class DDPG:
     seed
         Seeds the agent's numpy and torch generators (network init, exploration, sampling,
         target noise) and the env's first reset in `learn`.
+    mirror
+        The left-right mirror maps of the mirror-symmetry loss (`config.mirror_loss`); by
+        default the env's (`env.unwrapped.mirror()`), which the walking environments of the
+        jointed bipeds give.
     """
 
     def __init__(
@@ -356,6 +368,7 @@ class DDPG:
         env_or_spaces: gym.Env | tuple[Box, Box],
         config: DDPGConfig | None = None,
         seed: int = 0,
+        mirror: Mirror | None = None,
     ) -> None:
         self.config = c = DDPGConfig() if config is None else config
         if isinstance(env_or_spaces, gym.Env):
@@ -373,6 +386,13 @@ class DDPG:
             and np.all(act_space.high == 1.0)
         ):
             raise ValueError(f"the action space must be a 1-D Box(-1, 1), got {act_space}")
+        if c.mirror_loss and mirror is None:
+            maps = getattr(getattr(self.env, "unwrapped", None), "mirror", None)
+            if maps is None:
+                raise ValueError("mirror_loss needs the mirror maps: an env with mirror()")
+            mirror = maps()
+        self.mirror = mirror if c.mirror_loss else None
+        """The mirror maps of the mirror-symmetry loss, None without it."""
         if c.torch_threads is not None:
             torch.set_num_threads(c.torch_threads)
         if c.flush_denormal is not None:
@@ -544,9 +564,15 @@ class DDPG:
         return loss.detach()
 
     def _actor_step(self, obs: Tensor) -> Tensor:
-        """An Adam step of the actor on -mean Q(s, mu(s)) of the (first) critic; returns that
-        loss."""
-        loss = -self.critic[0](obs, self.actor(obs)).mean()
+        """An Adam step of the actor on -mean Q(s, mu(s)) of the (first) critic, plus the
+        mirror-symmetry loss; returns that loss."""
+        actions = self.actor(obs)
+        loss = -self.critic[0](obs, actions).mean()
+        if self.mirror is not None:
+            m = self.mirror
+            images = self.actor(obs[:, m.obs_perm] * torch.from_numpy(m.obs_sign))
+            mirrored = images[:, m.act_perm] * torch.from_numpy(m.act_sign)
+            loss = loss + self.config.mirror_loss * (actions - mirrored).square().sum(1).mean()
         self.actor_optimizer.zero_grad()
         loss.backward()  # the critic's gradients too: its zero_grad clears them
         self.actor_optimizer.step()

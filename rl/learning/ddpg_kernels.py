@@ -300,6 +300,11 @@ class KernelSteps:
         self._actor_target_pass = FixedBatchPass(self.actor_target, batch)
         self._critic_target_passes = [FixedBatchPass(q, batch) for q in self.critic_targets]
         self._act_pass = FixedBatchPass(self.actor, 1)
+        self.mirror = agents[0].mirror
+        if self.mirror is not None:  # mu of the mirrored minibatch, and a place for its grads
+            self._mirror_pass = FixedBatchPass(self.actor, batch)
+            self._actor_grads = [*self.actor.weight_grads, *self.actor.bias_grads]
+            self._mirror_grads = [torch.zeros_like(g) for g in self._actor_grads]
         self.batch = tuple(torch.zeros(k, batch, n) for n in (obs_dim, act_dim, 1, obs_dim, 1))
         """(obs, actions, rewards, next_obs, nonterminal) of every agent's minibatch."""
         self._rows = [tuple(t[i] for t in self.batch) for i in range(k)]
@@ -393,8 +398,30 @@ class KernelSteps:
         returns every agent's loss."""
         batch = 1.0 / self.config.batch_size
         q = self._critic_passes[0]
-        loss = -q.forward(obs, self._actor_pass.forward(obs)).mean((1, 2))
+        actions = self._actor_pass.forward(obs)
+        loss = -q.forward(obs, actions).mean((1, 2))
         dq_da = q.backward(self._grad_q.fill_(-batch), param_grads=False, extra_grad=True)
-        self._actor_pass.backward(dq_da)
+        if self.mirror is None:
+            self._actor_pass.backward(dq_da)
+        else:
+            loss += self._mirror_backward(obs, actions, dq_da)
         self._step(self.actor_optimizer, "actor_optimizer", due, together)
         return list(loss.unbind())
+
+    def _mirror_backward(self, obs: Tensor, actions: Tensor, dq_da: Tensor) -> Tensor:
+        """The actor's gradients of -mean Q (dq_da, through `actions` = mu(obs)) plus those of
+        the mirror-symmetry loss w mean |mu(s) - M_a mu(M_s s)|^2, which it returns per agent:
+        the mirrored minibatch's pass writes its part, the minibatch's pass then overwrites
+        the gradients with its own, and the first part is added back."""
+        m, weight = self.mirror, self.config.mirror_loss
+        images = self._mirror_pass.forward(obs[:, :, m.obs_perm] * torch.from_numpy(m.obs_sign))
+        sign = torch.from_numpy(m.act_sign)
+        diff = actions - images[:, :, m.act_perm] * sign
+        scale = 2.0 * weight / self.config.batch_size
+        grad_images = torch.empty_like(images)
+        grad_images[:, :, m.act_perm] = diff * sign * -scale
+        self._mirror_pass.backward(grad_images)
+        torch._foreach_copy_(self._mirror_grads, self._actor_grads)
+        self._actor_pass.backward(dq_da.add_(diff, alpha=scale))
+        torch._foreach_add_(self._actor_grads, self._mirror_grads)
+        return weight * diff.square().sum(2).mean(1)

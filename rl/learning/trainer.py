@@ -72,8 +72,17 @@ class Trainer:
         self.mass = body_properties(c.robot, env_description(self.eval_env)).mass
         self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
         self.env = make_env(c, self.parent)
-        self.agent = DDPG((self.env.observation_space, self.env.action_space), c.ddpg, c.seed)
-        self.mirror = self.env.unwrapped.mirror() if c.mirror else None
+        maps = None
+        if c.mirror or c.ddpg.mirror_loss:
+            if not hasattr(self.env.unwrapped, "mirror"):
+                raise ValueError(
+                    f"{c.robot}'s environment has no left-right mirror maps, which mirrored "
+                    f"transitions and the mirror loss need"
+                )
+            maps = self.env.unwrapped.mirror()
+        spaces = (self.env.observation_space, self.env.action_space)
+        self.agent = DDPG(spaces, c.ddpg, c.seed, mirror=maps)
+        self.mirror = maps if c.mirror else None
         self.schedule = self._make_schedule()
         self._apply(self.schedule.x)
         self.step = 0
