@@ -13,7 +13,7 @@ import torch.nn.functional as F
 from gymnasium.spaces import Box
 
 from rl.envs.mirror import Mirror
-from rl.learning.ddpg import DDPG, MLP, DDPGConfig, OrnsteinUhlenbeckNoise, ReplayBuffer
+from rl.learning.ddpg import DDPG, MLP, DDPGBatch, DDPGConfig, OrnsteinUhlenbeckNoise, ReplayBuffer
 from rl.learning.ddpg_kernels import FixedBatchPass, stack_mlps
 
 OBS_DIM, ACT_DIM = 5, 2
@@ -242,9 +242,21 @@ def test_the_mirror_loss_makes_the_policy_symmetric(kernels):
     assert errors[0] > 10.0 and errors[1] < 0.1
 
 
-def test_the_mirror_loss_needs_mirror_maps():
+@pytest.mark.parametrize("kernels", [True, False])
+def test_a_mirror_loss_policy_loads_to_act_but_learns_only_with_mirror_maps(kernels, tmp_path):
+    config = DDPGConfig(**SMALL, mirror_loss=1.0, kernels=kernels)
+    trained = DDPG(SPACES, config, seed=0, mirror=MIRROR)
+    fill(trained, 30)
+    trained.update()
+    trained.save(tmp_path / "policy.pt")
+    loaded = DDPG.load(tmp_path / "policy.pt")  # as `guidewalk evaluate` loads it
+    obs = np.ones(OBS_DIM, np.float32)
+    np.testing.assert_array_equal(loaded.predict(obs)[0], trained.predict(obs)[0])
+    fill(loaded, 30)
     with pytest.raises(ValueError, match="mirror maps"):
-        DDPG(SPACES, DDPGConfig(**SMALL, mirror_loss=1.0))
+        loaded.update()
+    with pytest.raises(ValueError, match="mirror maps"):
+        DDPGBatch([loaded]).update([0])
     with pytest.raises(ValueError, match="mirror_loss"):
         DDPGConfig(mirror_loss=-1.0)
 

@@ -53,7 +53,7 @@ from torch import Tensor, nn
 from tqdm import tqdm
 
 from rl.envs.mirror import Mirror
-from rl.learning.ddpg_kernels import FusedAdam, KernelSteps
+from rl.learning.ddpg_kernels import FusedAdam, KernelSteps, check_mirror_maps
 
 __all__ = [
     "DDPG",
@@ -388,11 +388,10 @@ class DDPG:
             raise ValueError(f"the action space must be a 1-D Box(-1, 1), got {act_space}")
         if c.mirror_loss and mirror is None:
             maps = getattr(getattr(self.env, "unwrapped", None), "mirror", None)
-            if maps is None:
-                raise ValueError("mirror_loss needs the mirror maps: an env with mirror()")
-            mirror = maps()
+            mirror = None if maps is None else maps()
         self.mirror = mirror if c.mirror_loss else None
-        """The mirror maps of the mirror-symmetry loss, None without it."""
+        """The mirror maps of the mirror-symmetry loss, None without it (an agent loaded to
+        act needs none; `update` refuses to learn without them)."""
         if c.torch_threads is not None:
             torch.set_num_threads(c.torch_threads)
         if c.flush_denormal is not None:
@@ -540,6 +539,7 @@ class DDPG:
         "actor_loss" when the actor moved): `float()` them to log; not doing so costs nothing."""
         if self._kernels is not None:
             return self._kernels.update((self.index,))[0]
+        check_mirror_maps(self.config, self.mirror)
         obs, actions, rewards, next_obs, nonterminal = self.buffer.sample(self.rng)
         target = self.td_target(rewards, next_obs, nonterminal)
         losses = {"critic_loss": self._critic_step(obs, actions, target)}

@@ -33,12 +33,27 @@ from numpy.typing import ArrayLike, NDArray
 from torch import Tensor
 
 if TYPE_CHECKING:
-    from rl.learning.ddpg import DDPG, MLP
+    from rl.envs.mirror import Mirror
+    from rl.learning.ddpg import DDPG, MLP, DDPGConfig
 
-__all__ = ["FixedBatchPass", "FusedAdam", "KernelSteps", "MLPStack", "stack_mlps"]
+__all__ = [
+    "FixedBatchPass",
+    "FusedAdam",
+    "KernelSteps",
+    "MLPStack",
+    "check_mirror_maps",
+    "stack_mlps",
+]
 
 _add_relu_ = torch.ops.aten._add_relu_
 """In place x <- relu(x + bias): the fused op of torch's own CPU fusions."""
+
+
+def check_mirror_maps(config: DDPGConfig, mirror: Mirror | None) -> None:
+    """ValueError for an update with the mirror loss but no mirror maps (an agent loaded to
+    act has none)."""
+    if config.mirror_loss and mirror is None:
+        raise ValueError("the mirror loss needs the mirror maps: an env with mirror(), or mirror=")
 
 
 def _stack(tensors: Sequence[Tensor]) -> Tensor:
@@ -331,6 +346,7 @@ class KernelSteps:
         K are computed together (the others' results are thrown away); returns their losses.
         When every agent is due and all have taken the same number of steps, each optimiser
         and the Polyak update make one call for all; otherwise each due agent's own."""
+        check_mirror_maps(self.config, self.mirror)
         agents = self.agents
         for i in due:
             agents[i].buffer.sample(agents[i].rng, out=self._rows[i])
