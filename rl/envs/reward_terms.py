@@ -53,7 +53,7 @@ Each step is paid no more than the step before it, so that the short step of a l
 twice. Half the stride already pays a limp's long step only the mean of the two, but that left
 all 5 infant seeds outside the band's step-length symmetry (indices 0.26-0.46, README): a limp of
 17- and 12-cm steps earned 14.5^2 + 12^2 where a walk of 14.5-cm steps earns 2 * 14.5^2. Paid
-min(s_k, s_(k-1)), the limp earns 2 * 12^2, and lengthening the short step pays twice as much.
+min(s_k, s_(k-1)), the limp earns 2 * 12^2: the short step sets the pay of both.
 
 `swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
 little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds
