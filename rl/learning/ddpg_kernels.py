@@ -317,7 +317,12 @@ class KernelSteps:
         self._act_pass = FixedBatchPass(self.actor, 1)
         self.mirror = agents[0].mirror
         if self.mirror is not None:  # mu of the mirrored minibatch, and a place for its grads
+            m = self.mirror
+            self._mirror_maps = tuple(
+                torch.from_numpy(a) for a in (m.obs_perm, m.obs_sign, m.act_perm, m.act_sign)
+            )
             self._mirror_pass = FixedBatchPass(self.actor, batch)
+            self._grad_images = torch.zeros(k, batch, act_dim)
             self._actor_grads = [*self.actor.weight_grads, *self.actor.bias_grads]
             self._mirror_grads = [torch.zeros_like(g) for g in self._actor_grads]
         self.batch = tuple(torch.zeros(k, batch, n) for n in (obs_dim, act_dim, 1, obs_dim, 1))
@@ -429,14 +434,13 @@ class KernelSteps:
         the mirror-symmetry loss w mean |mu(s) - M_a mu(M_s s)|^2, which it returns per agent:
         the mirrored minibatch's pass writes its part, the minibatch's pass then overwrites
         the gradients with its own, and the first part is added back."""
-        m, weight = self.mirror, self.config.mirror_loss
-        images = self._mirror_pass.forward(obs[:, :, m.obs_perm] * torch.from_numpy(m.obs_sign))
-        sign = torch.from_numpy(m.act_sign)
-        diff = actions - images[:, :, m.act_perm] * sign
+        obs_perm, obs_sign, act_perm, act_sign = self._mirror_maps
+        weight = self.config.mirror_loss
+        images = self._mirror_pass.forward(obs[:, :, obs_perm] * obs_sign)
+        diff = actions - images[:, :, act_perm] * act_sign
         scale = 2.0 * weight / self.config.batch_size
-        grad_images = torch.empty_like(images)
-        grad_images[:, :, m.act_perm] = diff * sign * -scale
-        self._mirror_pass.backward(grad_images)
+        self._grad_images[:, :, act_perm] = diff * act_sign * -scale
+        self._mirror_pass.backward(self._grad_images)
         torch._foreach_copy_(self._mirror_grads, self._actor_grads)
         self._actor_pass.backward(dq_da.add_(diff, alpha=scale))
         torch._foreach_add_(self._actor_grads, self._mirror_grads)
