@@ -158,6 +158,21 @@ def test_every_reward_term_is_in_info_and_sums_to_the_reward(env_id):
     env.close()
 
 
+def test_single_support_is_paid_on_the_steps_with_one_foot_down():
+    env = make("guidewalk/InfantPlanar-v0", rewards={"single": 0.5}, episode_duration=2.0)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    paid, done = {True: set(), False: set()}, False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        left, right = env.unwrapped.gait.contacts
+        assert info["single_support"] == (left != right)
+        paid[left != right].add(reward)
+        done = terminated or truncated
+    assert paid == {True: {0.5}, False: {0.0}}  # both kinds of step occurred, each paid right
+    env.close()
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_progress_adds_up_to_the_final_distance(env_id):
     env = make(env_id, rewards={"distance": 1.0, "progress": 1.0}, episode_duration=2.0)

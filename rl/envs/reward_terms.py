@@ -25,6 +25,8 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 | `swing`    | at a touchdown, min(t, 2 t*) / t* - 1 of the time t the landing foot was off the |
 |            | ground against the target t*: -1 for a foot that never left it, 0 at t*, at most |
 |            | +1; 0 on every other step                                                        |
+| `single`   | +1 on a step that ends with exactly one foot on the ground, else 0 (always 0 on  |
+|            | the compass, whose pinned feet have no contacts)                                 |
 
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
@@ -60,6 +62,13 @@ little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 o
 in the band, README); a touchdown after a swing shorter than t* costs, in proportion, and one
 after a swing of up to 2 t* earns, as the feet-air-time term of Rudin et al. 2021 (legged_gym).
 
+`single` is the dense counterpart of `swing`. `swing` pays at the touchdown only, and a learner
+that has found a shuffle does not leave it: 2 of 5 infant seeds with the mirror loss pattered at
+5-8 steps/s with both feet down 72-76 % of the time, and stayed there for 350k steps, though
+their shuffle earned -2 per second against a walk's +2 (speed 1.5, step 0.25, swing -3.1 against
+0.6, 1.2 and 0.4: README). Paid on every control step in single support, lifting a foot pays at
+once. Neither foot down (a hop or a run) earns nothing, as both down does.
+
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
 hundred steps, and cannot predict it at all: how far the foot has come since the start is not
@@ -88,6 +97,7 @@ TERMS: tuple[str, ...] = (
     "speed",
     "step",
     "swing",
+    "single",
 )
 HARNACK_WEIGHTS: dict[str, float] = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
 
@@ -212,7 +222,8 @@ class RewardTerms:
         normalised torques, `travel` the stance foot's forward travel since the start, `ended`
         whether this is the episode's last step; the terms go into `info` (one dict per step,
         not a second one to merge; `info["touchdown"]`, `info["stance"]` (the landing leg) and
-        `info["swing_time"]` are read for the step and swing terms)."""
+        `info["swing_time"]` are read for the step and swing terms, `info["single_support"]`
+        for the single term)."""
         prev = self._prev_action
         jerk = 0.0
         if prev is not None:
@@ -230,6 +241,7 @@ class RewardTerms:
             w_speed,
             w_step,
             w_swing,
+            w_single,
         ) = self._w
         r_or = w_or * self._orthant(state)
         r_for = w_for * forward_reward(hip_x, self._prev_hip_x)
@@ -258,6 +270,7 @@ class RewardTerms:
         if w_swing and info["touchdown"]:
             t_target = self.target_swing
             r_swing = w_swing * (min(info["swing_time"], 2.0 * t_target) / t_target - 1.0)
+        r_single = w_single if w_single and info["single_support"] else 0.0
         self._prev_action = action
         self._prev_hip_x = hip_x
         self._prev_travel = travel
@@ -272,6 +285,7 @@ class RewardTerms:
         info["reward_speed"] = r_speed
         info["reward_step"] = r_step
         info["reward_swing"] = r_swing
+        info["reward_single"] = r_single
         return (
             r_or
             + r_for
@@ -284,4 +298,5 @@ class RewardTerms:
             + r_speed
             + r_step
             + r_swing
+            + r_single
         )

@@ -304,6 +304,7 @@ class WalkerEnv(MujocoEnv):
             "stance": self.gait.stance,
             "touchdown": touchdown,
             "swing_time": self.gait.swing_updates * self.dt if touchdown else 0.0,
+            "single_support": self.gait.contacts[0] != self.gait.contacts[1],
             "x_position": hip_x,
             "unstable": False,
         }
