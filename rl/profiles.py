@@ -110,6 +110,9 @@ class RobotProfile:
     mirror: bool = False
     """Whether the trainer adds each transition's left-right mirror image to the replay buffer
     (`rl.envs.mirror`; the jointed robots' environments give the maps)."""
+    learner: Mapping[str, Any] = field(default_factory=_frozen)
+    """`DDPGConfig` fields that replace its defaults in this robot's runs; the learner options
+    of `train`, `experiment` and `bench learn` override them."""
     walking_threshold: float = 3.0
     """Unassisted distance in 10 s (m) that counts as walking in the experiment."""
     env_kwargs: Mapping[str, Any] = field(default_factory=_frozen)
@@ -128,7 +131,7 @@ class RobotProfile:
             raise ValueError(f"profile of {self.robot!r}, which is not in the robot registry")
         if self.distance_reward not in ("final", "progress", "none"):
             raise ValueError(f"distance_reward must be final or progress: {self.distance_reward}")
-        for name in ("gait_rewards", "curriculum", "env_kwargs"):
+        for name in ("gait_rewards", "curriculum", "learner", "env_kwargs"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
 
@@ -173,8 +176,10 @@ _INFANT_PLANAR = RobotProfile(
     # How the infant steps, measured on seed 0 at 250k steps (README, "The infant's gait"):
     # with torques at 100 Hz the feet pattered (15-20 touchdowns/s) or galloped, with the swing
     # term too (12/s); servos at 50 Hz with the swing term and the stride-based step walked
-    # 2.9 steps/s in steps of 0.55 leg lengths.
-    gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5},
+    # 2.9 steps/s in steps of 0.55 leg lengths. With the mirror loss, 2 of 5 seeds shuffled
+    # (5-8 steps/s, both feet down 72-76 % of the time), earning about -2/s against a walk's +2:
+    # the swing term pays at touchdowns only, so `single` pays lifting a foot on every step.
+    gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5, "single": 0.02},
     env_kwargs={
         "reset_noise_scale": 0.02,
         "action_mode": "position",
@@ -182,6 +187,9 @@ _INFANT_PLANAR = RobotProfile(
         "reward_targets": {"target_speed": 0.45, "target_step": 0.18, "target_swing": 0.2},
     },
     mirror=True,
+    # Yu, Turk & Liu's weight. Over 5 seeds (p+or, 500k steps) it brought the step-length
+    # symmetry index from a median 0.40 to 0.15 and success from 75 % to 95 % (README).
+    learner={"mirror_loss": 4.0},
     gait_band=_TODDLER,
     curriculum=_WITHDRAW_WITHIN_BUDGET,
     # The helped transitions' next states carry the parent's forces: an off-policy

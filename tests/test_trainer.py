@@ -11,7 +11,7 @@ import pytest
 import torch
 
 import guidewalk
-from rl.learning.config import TrainConfig
+from rl.learning.config import TrainConfig, default_learner
 from rl.learning.ddpg import DDPGConfig
 from rl.learning.evaluation import evaluate_run
 from rl.learning.experiment import ExperimentResumeError, run_experiment
@@ -191,12 +191,24 @@ def test_distance_reward_is_paid_as_the_robot_needs():
     harnack = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
     assert TrainConfig(robot="compass").weights() == harnack
     progress = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "progress": 1.0}
-    terms = {"speed": 0.05, "step": 1.0, "swing": 0.5}
+    terms = {"speed": 0.05, "step": 1.0, "swing": 0.5, "single": 0.02}
     gait = {"or": 0.01, "jerk": 0.001, "fall": 10.0, **terms}
     assert TrainConfig(robot="infant-planar").weights() == gait
     infant_final = TrainConfig(robot="infant-planar", distance_reward="final").weights()
     assert infant_final == {**harnack, **terms}
     assert TrainConfig(robot="compass", distance_reward="progress").weights() == progress
+
+
+def test_the_profile_chooses_the_learner_and_the_options_override_it(tmp_path, capsys):
+    assert TrainConfig(robot="compass").ddpg == DDPGConfig(hidden=(64, 64))
+    infant = TrainConfig(robot="infant-planar").ddpg
+    assert infant == DDPGConfig(hidden=(64, 64), mirror_loss=4.0)
+    td3 = default_learner("infant-planar", td3=True, hidden=(16, 16))
+    assert td3.twin_critics and td3.mirror_loss == 4.0 and td3.hidden == (16, 16)
+    argv = ["train", "--robot", "infant-planar", "--steps", "100", "--eval-every", "100"]
+    argv += ["--mirror-loss", "1", "--out", str(tmp_path), "--no-progress", "--json"]
+    assert guidewalk.main(argv) == 0
+    assert json.loads((tmp_path / "config.json").read_text())["ddpg"]["mirror_loss"] == 1.0
 
 
 def test_bad_configuration():

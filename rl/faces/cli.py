@@ -457,18 +457,20 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     if args.schedule_param is not None:
         given["schedule_params"] = dict(args.schedule_param)
     learner = (args.net, args.learning_starts, args.final_init, args.mirror_loss)
-    if args.td3 or any(option is not None for option in learner):
-        given["ddpg"] = _ddpg(args)
     if args.config is None:
         defaults = {k: v for k, v in _DEFAULTS.items() if k in _TRAIN_FIELDS and v is not None}
-        return TrainConfig(**{**defaults, "ddpg": _ddpg(args), **given})
+        fields = {**defaults, **given}
+        return TrainConfig(**fields, ddpg=_ddpg(args, fields["robot"]))
     try:
         data = json.loads(args.config.read_text())
     except FileNotFoundError:
         raise FileNotFoundError(f"--config {args.config}: no such file") from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"--config {args.config} is not JSON: {exc}") from None
-    return TrainConfig.from_dict(data).updated(given)
+    config = TrainConfig.from_dict(data)
+    if args.td3 or any(option is not None for option in learner):
+        given["ddpg"] = _ddpg(args, given.get("robot", config.robot))
+    return config.updated(given)
 
 
 def _train(args: argparse.Namespace) -> dict[str, Any]:
@@ -547,7 +549,8 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         type=float,
         metavar="W",
         help="weight of Yu, Turk & Liu's mirror-symmetry loss on the actor, W mean "
-        "|mu(s) - M mu(M s)|^2 (they use 4; default 0: off); needs a robot with mirror maps",
+        "|mu(s) - M mu(M s)|^2 (they use 4; 0: off; default: the robot's profile, rl.profiles); "
+        "needs a robot with mirror maps",
     )
 
 
@@ -559,23 +562,26 @@ def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
         withdraw_steps=args.withdraw_steps,
         distance_reward=args.distance_reward,
         mirror=args.mirror,
-        ddpg=_ddpg(args),
+        ddpg=_ddpg(args, fields["robot"]),
         **fields,
     )
 
 
-def _ddpg(args: argparse.Namespace) -> DDPGConfig:
-    """The learner of `train` and `experiment`: DDPG, or with --td3 TD3's refinements."""
-    from rl.learning.ddpg import DDPGConfig
+def _ddpg(args: argparse.Namespace, robot: str) -> DDPGConfig:
+    """The learner of `train` and `experiment`: the robot's (`default_learner`) under the
+    learner options given; with --td3, TD3's refinements."""
+    from rl.learning.config import default_learner
 
-    options: dict[str, Any] = {"hidden": _widths(args.net or "64,64")}
+    options: dict[str, Any] = {}
+    if args.net is not None:
+        options["hidden"] = _widths(args.net)
     if args.learning_starts is not None:
         options["learning_starts"] = args.learning_starts
     if args.final_init is not None:
         options["final_init"] = None if args.final_init == "fan-in" else 3e-3
     if args.mirror_loss is not None:
         options["mirror_loss"] = args.mirror_loss
-    return DDPGConfig.td3(**options) if args.td3 else DDPGConfig(**options)
+    return default_learner(robot, args.td3, **options)
 
 
 def _widths(text: str) -> tuple[int, ...]:

@@ -22,7 +22,14 @@ from rl.profiles import RobotProfile, profile
 from robots.compass import CompassParams, compass_description
 from robots.description import RobotDescription
 
-__all__ = ["REWARDS", "TrainConfig", "env_description", "make_env", "reward_weights"]
+__all__ = [
+    "REWARDS",
+    "TrainConfig",
+    "default_learner",
+    "env_description",
+    "make_env",
+    "reward_weights",
+]
 
 _PENALTIES = {"jerk": 0.001, "fall": 10.0, "distance": 1.0}
 REWARDS: dict[str, dict[str, float]] = {
@@ -53,6 +60,14 @@ def reward_weights(
     for term, weight in (extra or {}).items():
         weights[term] = weights.get(term, 0.0) + weight
     return weights
+
+
+def default_learner(robot: str, td3: bool = False, **overrides: Any) -> DDPGConfig:
+    """The learner of `robot`'s runs: 64-64 networks (the compass is a small task) and
+    DDPGConfig's defaults, under the profile's `learner` settings, under `overrides`; with
+    `td3`, TD3's refinements (`DDPGConfig.td3`)."""
+    options = {"hidden": (64, 64), **profile(robot).learner, **overrides}
+    return DDPGConfig.td3(**options) if td3 else DDPGConfig(**options)
 
 
 @dataclass(frozen=True)
@@ -123,8 +138,8 @@ class TrainConfig:
     """Whether `env_kwargs` are all the environment's arguments, the profile's merged in once
     (`resolved`, and so every run's config.json): a run then keeps the environment it was
     trained in when the profile changes later."""
-    ddpg: DDPGConfig = field(default_factory=lambda: DDPGConfig(hidden=(64, 64)))
-    """DDPG's hyperparameters (64-64 networks by default: the compass is a small task)."""
+    ddpg: DDPGConfig | None = None
+    """DDPG's hyperparameters; None: `default_learner` of the robot."""
 
     def __post_init__(self) -> None:
         if self.parent not in ("tuned", "none"):
@@ -139,6 +154,8 @@ class TrainConfig:
         if self.warmup_steps is not None and not 0 <= self.warmup_steps < self.steps:
             raise ValueError(f"warmup_steps must lie in [0, steps), got {self.warmup_steps}")
         self.profile()
+        if self.ddpg is None:
+            object.__setattr__(self, "ddpg", default_learner(self.robot))
         self.weights()
 
     def profile(self) -> RobotProfile:
