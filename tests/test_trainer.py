@@ -275,10 +275,13 @@ def test_experiment_resume_takes_in_a_models_runs_and_trains_the_rest(tmp_path):
         run_experiment(tiny(300), 1, tmp_path, resume=True, overwrite=True)
 
 
-def test_mirroring_a_robot_without_mirror_maps_is_refused(tmp_path):
-    for config in (tiny(100, mirror=True), replace(tiny(100), ddpg=DDPGConfig(mirror_loss=4.0))):
+def test_mirroring_a_robot_without_mirror_maps_is_refused_before_a_run_folder(tmp_path, capsys):
+    for config in ({"mirror": True}, {"ddpg": DDPGConfig(mirror_loss=4.0)}):
         with pytest.raises(ValueError, match="compass's environment has no left-right mirror"):
-            Trainer(config, tmp_path, overwrite=True)
+            TrainConfig(robot="compass", **config)
+    argv = ["train", "--mirror-loss", "4", "--out", str(tmp_path / "run")]
+    assert guidewalk.main(argv) == 2 and "no left-right mirror" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
 
 
 def test_config_resolves_the_profile_so_old_runs_keep_their_settings():

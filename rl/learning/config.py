@@ -153,9 +153,16 @@ class TrainConfig:
             raise ValueError(f"refill must be at least 0, got {self.refill}")
         if self.warmup_steps is not None and not 0 <= self.warmup_steps < self.steps:
             raise ValueError(f"warmup_steps must lie in [0, steps), got {self.warmup_steps}")
-        self.profile()
+        p = self.profile()
         if self.ddpg is None:
             object.__setattr__(self, "ddpg", default_learner(self.robot))
+        env_class = gym.envs.registration.load_env_creator(p.entry_point)
+        if (self.mirror or self.ddpg.mirror_loss) and not hasattr(env_class, "mirror"):
+            # here rather than in the trainer, so that no run folder is made for it
+            raise ValueError(
+                f"{self.robot}'s environment has no left-right mirror maps, which mirrored "
+                f"transitions and the mirror loss need"
+            )
         self.weights()
 
     def profile(self) -> RobotProfile:

@@ -72,14 +72,7 @@ class Trainer:
         self.mass = body_properties(c.robot, env_description(self.eval_env)).mass
         self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
         self.env = make_env(c, self.parent)
-        maps = None
-        if c.mirror or c.ddpg.mirror_loss:
-            if not hasattr(self.env.unwrapped, "mirror"):
-                raise ValueError(
-                    f"{c.robot}'s environment has no left-right mirror maps, which mirrored "
-                    f"transitions and the mirror loss need"
-                )
-            maps = self.env.unwrapped.mirror()
+        maps = self.env.unwrapped.mirror() if c.mirror or c.ddpg.mirror_loss else None
         spaces = (self.env.observation_space, self.env.action_space)
         self.agent = DDPG(spaces, c.ddpg, c.seed, mirror=maps)
         self.mirror = maps if c.mirror else None
