@@ -176,10 +176,10 @@ _INFANT_PLANAR = RobotProfile(
     # How the infant steps, measured on seed 0 at 250k steps (README, "The infant's gait"):
     # with torques at 100 Hz the feet pattered (15-20 touchdowns/s) or galloped, with the swing
     # term too (12/s); servos at 50 Hz with the swing term and the stride-based step walked
-    # 2.9 steps/s in steps of 0.55 leg lengths. With the mirror loss, 2 of 5 seeds shuffled
-    # (5-8 steps/s, both feet down 72-76 % of the time), earning about -2/s against a walk's +2:
-    # the swing term pays at touchdowns only, so `single` pays lifting a foot on every step.
-    gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5, "single": 0.02},
+    # 2.9 steps/s in steps of 0.55 leg lengths. `single` (0.02) beside them, with the mirror
+    # loss, took the median step from 0.27 to 0.35 leg lengths and cost success (95 % -> 80 %
+    # of 20 starts) and the one seed in the band (5 seeds each, README): not a default.
+    gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5},
     env_kwargs={
         "reset_noise_scale": 0.02,
         "action_mode": "position",
@@ -188,7 +188,8 @@ _INFANT_PLANAR = RobotProfile(
     },
     mirror=True,
     # Yu, Turk & Liu's weight. Over 5 seeds (p+or, 500k steps) it brought the step-length
-    # symmetry index from a median 0.40 to 0.15 and success from 75 % to 95 % (README).
+    # symmetry index from a median 0.40 to 0.15 and success from 75 % to 95 % of 20 starts, and
+    # put one seed in the band (README, "The infant's gait").
     learner={"mirror_loss": 4.0},
     gait_band=_TODDLER,
     curriculum=_WITHDRAW_WITHIN_BUDGET,

@@ -67,7 +67,9 @@ that has found a shuffle does not leave it: 2 of 5 infant seeds with the mirror 
 5-8 steps/s with both feet down 72-76 % of the time, and stayed there for 350k steps, though
 their shuffle earned -2 per second against a walk's +2 (speed 1.5, step 0.25, swing -3.1 against
 0.6, 1.2 and 0.4: README). Paid on every control step in single support, lifting a foot pays at
-once. Neither foot down (a hop or a run) earns nothing, as both down does.
+once. Neither foot down (a hop or a run) earns nothing, as both down does. Measured at 0.02 over
+5 seeds it lengthened the median step (0.27 -> 0.35 leg lengths) and cost success (95 % -> 80 %),
+so the infant's profile leaves it out.
 
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
