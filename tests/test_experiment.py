@@ -8,10 +8,12 @@ import pytest
 from rl.learning.ddpg import DDPGConfig
 from rl.learning.experiment import (
     MODELS,
+    TABLE_METRICS,
     best_so_far,
     describe,
     mann_whitney,
     run_experiment,
+    summarise_experiment,
     walking_record,
 )
 from rl.learning.trainer import TrainConfig
@@ -54,6 +56,18 @@ def test_walking_counts_only_evaluations_without_a_fall(tmp_path):
     assert math.isnan(steps) and best == 7.7
     steps, so_far = best_so_far(progress)
     assert steps.tolist() == [5000, 10000, 15000, 20000] and so_far.tolist() == [0, 4, 7.7, 7.7]
+
+
+def test_the_table_counts_the_seeds_in_the_band(tmp_path):
+    metrics = dict.fromkeys(TABLE_METRICS, 1.0)
+    results = {("or", seed): {**metrics, "in_band": seed != 1} for seed in range(3)}
+    for seed in range(3):
+        folder = tmp_path / "or" / f"seed{seed}"
+        folder.mkdir(parents=True)
+        (folder / "progress.csv").write_text("step,eval_distance,eval_fell\n5000,8.0,0\n")
+    summary = summarise_experiment(tmp_path, ["or"], 3, "compass", None, results)
+    assert summary["table"]["or"]["seeds_in_band"] == 2
+    assert "| or | 3 | 2 of 3 |" in (tmp_path / "table.md").read_text()
 
 
 def test_local_experiment_writes_table_and_figure(tmp_path):

@@ -4,8 +4,10 @@ p+or (parent + orthant reward), or, p+for and for are each trained over several 
 each model's seeds train together in one batch (`train_seeds`), and the batches are farmed out to
 a local process pool (default) or to Ray, one task each (or, without `batch`, one per run). The
 table gives, per model, the steps until the unassisted policy first walks `threshold` metres in
-10 s and the final unassisted figures, as mean and 95 % confidence interval over seeds; the
-figure is the mean learning curves with confidence bands (the paper's Fig. 5).
+10 s, the seeds whose best policy is in the gait band, and that policy's unassisted figures, as
+median, interquartile range and bootstrap 95 % interval over seeds, with Mann-Whitney U tests of
+p+or against the others; the figure is the median learning curves with bootstrap bands (the
+paper's Fig. 5).
 """
 
 from __future__ import annotations
@@ -55,7 +57,6 @@ MODELS: dict[str, dict[str, str]] = {
 
 TABLE_METRICS = (
     "success_rate",
-    "in_band",
     "distance_10s",
     "speed",
     "cadence",
@@ -344,6 +345,7 @@ def summarise_experiment(
         row: dict[str, Any] = {
             "steps_to_walk": describe(reached),
             "seeds_walking": int(np.isfinite(reached).sum()),
+            "seeds_in_band": int(sum(run["in_band"] for run in runs)),
             "best_distance": describe([best for _, best in records]),
         }
         for metric in TABLE_METRICS:
@@ -376,32 +378,36 @@ def _write_tables(out: Path, table: dict[str, dict[str, Any]], threshold: float)
     stats_ = ("median", "q25", "q75", "ci_low", "ci_high")
     with (out / "table.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
-        header = ["model", "seeds_walking", *[f"{c}_{k}" for c in columns for k in stats_]]
+        header = ["model", "seeds_walking", "seeds_in_band"]
+        header += [f"{c}_{k}" for c in columns for k in stats_]
         writer.writerow([*header, "u_p_steps_to_walk", "u_p_best_distance"])
         for model, row in table.items():
             cells = [row[c][k] for c in columns for k in stats_]
             tests = row.get("u_test_p", {})
             u = [tests.get("steps_to_walk", ""), tests.get("best_distance", "")]
-            writer.writerow([model, row["seeds_walking"], *cells, *u])
+            writer.writerow([model, row["seeds_walking"], row["seeds_in_band"], *cells, *u])
     lines = [
         f"Unassisted, 10-s episodes; walking = at least {threshold:g} m without a fall. Median "
         "[interquartile range] (bootstrap 95 % interval of the median) over the seeds; "
         "steps_to_walk over the seeds that walked. steps_to_walk and best_distance (the "
         "farthest 5-start evaluation without a fall) come from the learning curve; the other "
         "columns are medians over 20 perturbed starts of each seed's best policy (the final "
-        "one where no evaluation kept one); in_band is the share of seeds whose best policy is "
-        "in the robot's gait band. p (U) is the two-sided Mann-Whitney U p-value of p+or "
+        "one where no evaluation kept one), and seeds in band counts the seeds whose best "
+        "policy is in the robot's gait band. p (U) is the two-sided Mann-Whitney U p-value of p+or "
         "against the model, on steps to walk (seeds that never walked count as twice the "
         "budget) and on best distance.",
         "",
-        "| model | seeds walking | " + " | ".join(columns) + " | p (U), steps / best |",
-        "|---" * (len(columns) + 3) + "|",
+        "| model | seeds walking | seeds in band | "
+        + " | ".join(columns)
+        + " | p (U), steps / best |",
+        "|---" * (len(columns) + 4) + "|",
     ]
     for model, row in table.items():
         cells = [_cell(row[c]) for c in columns]
         tests = row.get("u_test_p")
         u = f"{tests['steps_to_walk']:.2g} / {tests['best_distance']:.2g}" if tests else "-"
-        lines.append(f"| {model} | {row['seeds_walking']} | " + " | ".join(cells) + f" | {u} |")
+        counts = f"{row['seeds_walking']} | {row['seeds_in_band']} of {row['success_rate']['n']}"
+        lines.append(f"| {model} | {counts} | " + " | ".join(cells) + f" | {u} |")
     (out / "table.md").write_text("\n".join(lines) + "\n")
 
 
