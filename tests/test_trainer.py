@@ -267,8 +267,8 @@ def test_experiment_resume_takes_in_a_models_runs_and_trains_the_rest(tmp_path):
     assert (tmp_path / "or" / "seed0" / "policy.pt").read_bytes() == before  # not retrained
     assert made[0]["step"] == 300 and (tmp_path / "for" / "seed0" / "policy.pt").exists()
     assert summary["table"]["or"]["falls"]["n"] == 1
-    with pytest.raises(ExperimentResumeError, match="differs in mirror"):
-        run_experiment(tiny(300, mirror=True), 1, tmp_path, models=("or",), resume=True)
+    with pytest.raises(ExperimentResumeError, match="differs in refill"):
+        run_experiment(tiny(300, refill=123), 1, tmp_path, models=("or",), resume=True)
     with pytest.raises(ExperimentResumeError, match="some seeds only"):
         run_experiment(tiny(300), 2, tmp_path, models=("or",), resume=True)
     with pytest.raises(ValueError, match="choose one"):
