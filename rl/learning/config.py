@@ -156,9 +156,9 @@ class TrainConfig:
         p = self.profile()
         if self.ddpg is None:
             object.__setattr__(self, "ddpg", default_learner(self.robot))
-        env_class = gym.envs.registration.load_env_creator(p.entry_point)
-        if (self.mirror or self.ddpg.mirror_loss) and not hasattr(env_class, "mirror"):
-            # here rather than in the trainer, so that no run folder is made for it
+        if (self.mirror or self.ddpg.mirror_loss) and not hasattr(
+            gym.envs.registration.load_env_creator(p.entry_point), "mirror"
+        ):  # here rather than in the trainer, so that no run folder is made for it
             raise ValueError(
                 f"{self.robot}'s environment has no left-right mirror maps, which mirrored "
                 f"transitions and the mirror loss need"

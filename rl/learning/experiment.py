@@ -361,7 +361,7 @@ def summarise_experiment(
                     "best_distance": mann_whitney(raw["p+or"][1], raw[model][1], 0.0),
                 }
     figure = plot_learning_curves(curves, out / "learning_curves.png", threshold, best)
-    _write_tables(out, table, threshold)
+    _write_tables(out, table, threshold, seeds)
     summary = {
         "robot": robot,
         "seeds": seeds,
@@ -373,7 +373,9 @@ def summarise_experiment(
     return summary
 
 
-def _write_tables(out: Path, table: dict[str, dict[str, Any]], threshold: float) -> None:
+def _write_tables(
+    out: Path, table: dict[str, dict[str, Any]], threshold: float, seeds: int
+) -> None:
     columns = ["steps_to_walk", "best_distance", *TABLE_METRICS]
     stats_ = ("median", "q25", "q75", "ci_low", "ci_high")
     with (out / "table.csv").open("w", newline="") as handle:
@@ -406,7 +408,7 @@ def _write_tables(out: Path, table: dict[str, dict[str, Any]], threshold: float)
         cells = [_cell(row[c]) for c in columns]
         tests = row.get("u_test_p")
         u = f"{tests['steps_to_walk']:.2g} / {tests['best_distance']:.2g}" if tests else "-"
-        counts = f"{row['seeds_walking']} | {row['seeds_in_band']} of {row['success_rate']['n']}"
+        counts = f"{row['seeds_walking']} | {row['seeds_in_band']} of {seeds}"
         lines.append(f"| {model} | {counts} | " + " | ".join(cells) + f" | {u} |")
     (out / "table.md").write_text("\n".join(lines) + "\n")
 
