@@ -4,11 +4,13 @@ Balance holds the pelvis (the hip, for the compass walker) at its standing heigh
 robots, at its lateral position and upright; propulsion drives the forward velocity towards a
 walking speed, optionally ramped up from rest. Each axis is u = strength * (kp e + kd de/dt) with
 the gains of `tune_parent`, and the assistance vector x = (balance, propulsion) scales them: 1 is
-the tuned help, 0 none. This is what a curriculum withdraws.
+the tuned help, 0 none. This is what a curriculum withdraws. A deadband on the balance axes makes
+the parent a spotter: it leaves the body alone near upright and only catches it when it falls.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -22,7 +24,14 @@ from controllers.pd_tuning import AXIS_DEFAULTS, LoopSpec, TunedAxis, tune_axis,
 from robots.description import RobotDescription
 from robots.registry import get_robot
 
-__all__ = ["BodyProperties", "ParentSystem", "body_properties", "parent_axes", "tune_parent"]
+__all__ = [
+    "BodyProperties",
+    "ParentSystem",
+    "body_properties",
+    "check_deadband",
+    "parent_axes",
+    "tune_parent",
+]
 
 BALANCE_AXES = ("height", "lateral", "roll", "pitch")
 
@@ -73,6 +82,20 @@ def parent_axes(robot: str) -> tuple[str, ...]:
     if "hinge" in kinds:
         return ("height", "pitch", "forward")
     return ("height", "forward")
+
+
+def check_deadband(deadband: Mapping[str, float], axes: tuple[str, ...]) -> dict[str, float]:
+    """`deadband` as floats; ValueError for an axis not among the balance axes of `axes` (a
+    robot's `parent_axes`) or a band that is negative or not finite."""
+    balance = [axis for axis in axes if axis in BALANCE_AXES]
+    checked = {}
+    for axis, band in deadband.items():
+        if axis not in balance:
+            raise ValueError(f"deadband on {axis!r}: the parent balances {', '.join(balance)} here")
+        checked[axis] = float(band)
+        if not (math.isfinite(checked[axis]) and checked[axis] >= 0.0):
+            raise ValueError(f"the {axis} deadband must be finite and >= 0, got {band}")
+    return checked
 
 
 def tune_parent(
@@ -127,6 +150,11 @@ class ParentSystem:
         Balance only holds the pelvis up: the height axis pushes upwards, and only while the
         pelvis is below `standing_height` (then the target is the lowest height the parent lets
         it sag to, e.g. a walking hip height), never down; False is a two-sided PD hold.
+    deadband
+        Per balance axis ("height", "lateral" in m; "roll", "pitch" in rad of the pelvis's
+        lean), the error the parent leaves alone: inside it that axis pushes not at all, beyond
+        it the PD acts on the excess. Help that catches falls rather than holds a pose, so the
+        learner's own balance is what keeps it near upright; axes left out have none.
     """
 
     def __init__(
@@ -138,6 +166,7 @@ class ParentSystem:
         lateral_target: float = 0.0,
         strength: ArrayLike = (1.0, 1.0),
         support_only: bool = False,
+        deadband: Mapping[str, float] | None = None,
     ) -> None:
         self.gains = dict(gains)
         self.standing_height = float(standing_height)
@@ -146,6 +175,7 @@ class ParentSystem:
         self.ramp_time = float(ramp_time)
         self.support_only = bool(support_only)
         self.strength = strength
+        self.deadband = check_deadband(deadband or {}, BALANCE_AXES)
         self._kp = {axis: g.kp for axis, g in self.gains.items()}
         self._kd = {axis: g.kd for axis, g in self.gains.items()}
         self._last: tuple[float, float] | None = None  # (time, speed error) for its rate
@@ -183,22 +213,21 @@ class ParentSystem:
         balance, propulsion = self._strength
         force, torque = np.zeros(3), np.zeros(3)
         if balance > 0:
-            kp, kd = self._kp, self._kd
+            kp = self._kp
             if "height" in kp:
                 sag = self.standing_height - state.position[2]
                 if not self.support_only or sag > 0:
-                    force[2] = kp["height"] * sag - kd["height"] * state.velocity[2]
+                    force[2] = self._pd("height", sag, state.velocity[2])
                     if self.support_only:
                         force[2] = max(force[2], 0.0)
             if "lateral" in kp:
-                force[1] = kp["lateral"] * (self.lateral_target - state.position[1])
-                force[1] -= kd["lateral"] * state.velocity[1]
+                force[1] = self._pd(
+                    "lateral", self.lateral_target - state.position[1], state.velocity[1]
+                )
             tilt = _tilt(state.rotation)
             for index, axis in ((0, "roll"), (1, "pitch")):
                 if axis in kp:
-                    torque[index] = (
-                        -kp[axis] * tilt[index] - kd[axis] * state.angular_velocity[index]
-                    )
+                    torque[index] = self._pd(axis, -tilt[index], state.angular_velocity[index])
             force *= balance
             torque *= balance
         if propulsion > 0 and "forward" in self._kp:
@@ -210,6 +239,14 @@ class ParentSystem:
             force[0] = propulsion * (self._kp["forward"] * error + self._kd["forward"] * rate)
         return force, torque
 
+    def _pd(self, axis: str, error: float, rate: float) -> float:
+        """The axis's PD on the part of `error` beyond its deadband, damping the state's `rate`;
+        nothing inside the band."""
+        band = self.deadband.get(axis, 0.0)
+        if abs(error) <= band:
+            return 0.0
+        return self._kp[axis] * (error - math.copysign(band, error)) - self._kd[axis] * rate
+
     def summary(self) -> dict[str, Any]:
         return {
             "strength": self._strength.tolist(),
@@ -217,6 +254,7 @@ class ParentSystem:
             "target_speed": self.target_speed,
             "ramp_time": self.ramp_time,
             "support_only": self.support_only,
+            "deadband": dict(self.deadband),
             "axes": {axis: g.summary() for axis, g in self.gains.items()},
         }
 

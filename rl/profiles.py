@@ -100,6 +100,9 @@ class RobotProfile:
     balance: tuple[float, bool] | None = None
     """(target height (m), support only) of the parent's balance; None: its standing height,
     held two-sided."""
+    deadband: Mapping[str, float] = field(default_factory=_frozen)
+    """Per balance axis, the error the parent leaves alone (`ParentSystem`'s deadband): help
+    that catches falls rather than holds a pose; empty: a PD hold on every axis."""
     curriculum: Mapping[str, Any] = field(default_factory=_frozen)
     """`CurriculumParams` fields that replace Yu et al.'s defaults."""
     warmup: float = 0.2
@@ -131,7 +134,7 @@ class RobotProfile:
             raise ValueError(f"profile of {self.robot!r}, which is not in the robot registry")
         if self.distance_reward not in ("final", "progress", "none"):
             raise ValueError(f"distance_reward must be final or progress: {self.distance_reward}")
-        for name in ("gait_rewards", "curriculum", "learner", "env_kwargs"):
+        for name in ("gait_rewards", "deadband", "curriculum", "learner", "env_kwargs"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
 

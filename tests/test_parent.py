@@ -184,3 +184,48 @@ def test_parent_is_tuned_for_the_given_walker_and_can_support_only():
     assert parent.wrench(state(position=(0, 0, 0.95)))[0][2] == pytest.approx(kp * 0.02)
     rising = state(position=(0, 0, 0.96), velocity=(0, 0, 1.0))  # never pulls down
     assert parent.wrench(rising)[0][2] == pytest.approx(max(kp * 0.01 - kd, 0.0))
+
+
+def test_a_deadband_makes_the_parent_catch_rather_than_hold(infant_parent):
+    gains, body = infant_parent[0].gains, infant_parent[1]
+    parent = ParentSystem(
+        gains,
+        body.standing_height,
+        0.5,
+        strength=(1.0, 0.0),
+        deadband={"roll": 0.1, "height": 0.02},
+    )
+    angle = 0.05  # rolled about +x inside the band, turning fast: no torque, no damping
+    c, s = math.cos(angle), math.sin(angle)
+    rolled = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    upright = body.standing_height
+    _, torque = parent.wrench(state(position=(0, 0, upright), rotation=rolled, omega=(3, 0, 0)))
+    assert torque[0] == 0.0
+    angle = 0.25  # beyond it: the PD on the 0.15 rad past the band, damping the roll rate
+    c, s = math.cos(angle), math.sin(angle)
+    rolled = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    _, torque = parent.wrench(state(position=(0, 0, upright), rotation=rolled, omega=(1, 0, 0)))
+    assert torque[0] == pytest.approx(-gains["roll"].kp * 0.15 - gains["roll"].kd * 1.0)
+    force, _ = parent.wrench(state(position=(0, 0.03, upright - 0.015)))  # height inside band
+    assert force[2] == 0.0 and force[1] == pytest.approx(-gains["lateral"].kp * 0.03)
+    force, _ = parent.wrench(state(position=(0, 0, upright - 0.05)))
+    assert force[2] == pytest.approx(gains["height"].kp * 0.03)
+    assert parent.summary()["deadband"] == {"roll": 0.1, "height": 0.02}
+    with pytest.raises(ValueError, match="balances height, lateral, roll, pitch"):
+        ParentSystem(gains, upright, 0.5, deadband={"forward": 0.1})
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        ParentSystem(gains, upright, 0.5, deadband={"pitch": -0.1})
+
+
+def test_the_deadband_option_reaches_the_run_and_a_planar_roll_band_is_refused(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["train", "--robot", "infant", "--steps", "50", "--eval-every", "50", "--no-progress"]
+    code = guidewalk.main([*args, "--deadband", "pitch=0.05", "--out", str(out), "--json"])
+    assert code == 0 and json.loads((out / "config.json").read_text())["deadband"] == {
+        "pitch": 0.05
+    }
+    planar = tmp_path / "planar"
+    args[2] = "infant-planar"
+    assert guidewalk.main([*args, "--deadband", "roll=0.05", "--out", str(planar)]) == 2
+    assert "the parent balances height, pitch here" in capsys.readouterr().err
+    assert not planar.exists()

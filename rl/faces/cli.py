@@ -456,6 +456,8 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     given = {name: getattr(args, name) for name in _TRAIN_FIELDS if getattr(args, name) is not None}
     if args.schedule_param is not None:
         given["schedule_params"] = dict(args.schedule_param)
+    if args.deadband is not None:
+        given["deadband"] = dict(args.deadband)
     learner = (args.net, args.learning_starts, args.final_init, args.mirror_loss)
     if args.config is None:
         defaults = {k: v for k, v in _DEFAULTS.items() if k in _TRAIN_FIELDS and v is not None}
@@ -527,6 +529,14 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         help="add each transition's left-right mirror image to the replay buffer (default: "
         "the robot's profile)",
     )
+    parser.add_argument(
+        "--deadband",
+        action="append",
+        type=_param,
+        metavar="AXIS=VALUE",
+        help="the parent leaves this balance error alone and catches beyond it, e.g. roll=0.2 "
+        "(rad) or height=0.03 (m); repeatable (default: the robot's profile)",
+    )
     parser.add_argument("--net", help="hidden layer widths, e.g. 400,300 (default: 64,64)")
     parser.add_argument(
         "--td3",
@@ -562,6 +572,7 @@ def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
         withdraw_steps=args.withdraw_steps,
         distance_reward=args.distance_reward,
         mirror=args.mirror,
+        deadband=None if args.deadband is None else dict(args.deadband),
         ddpg=_ddpg(args, fields["robot"]),
         **fields,
     )

@@ -17,6 +17,7 @@ import gymnasium as gym
 
 import rl  # noqa: F401  (registers the environments)
 from controllers.assistance import Assistance
+from controllers.parent import check_deadband, parent_axes
 from rl.learning.ddpg import DDPGConfig
 from rl.profiles import RobotProfile, profile
 from robots.compass import CompassParams, compass_description
@@ -132,6 +133,9 @@ class TrainConfig:
     support_only: bool | None = None
     """Whether balance only holds the pelvis up, from below `balance_height`
     (`ParentSystem(support_only=True)`); None takes the profile's, else False."""
+    deadband: Mapping[str, float] | None = None
+    """Per balance axis, the error the parent leaves alone (`ParentSystem`'s deadband, e.g.
+    {"roll": 0.2, "pitch": 0.2}); None takes the profile's."""
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     """Keyword arguments of the environment, over the profile's (unless `env_complete`)."""
     env_complete: bool = False
@@ -154,6 +158,8 @@ class TrainConfig:
         if self.warmup_steps is not None and not 0 <= self.warmup_steps < self.steps:
             raise ValueError(f"warmup_steps must lie in [0, steps), got {self.warmup_steps}")
         p = self.profile()
+        if self.deadband:
+            check_deadband(self.deadband, parent_axes(self.robot))
         if self.ddpg is None:
             object.__setattr__(self, "ddpg", default_learner(self.robot))
         if (self.mirror or self.ddpg.mirror_loss) and not hasattr(
@@ -203,6 +209,7 @@ class TrainConfig:
             target_speed=p.target_speed if self.target_speed is None else self.target_speed,
             balance_height=balance_height if self.balance_height is None else self.balance_height,
             support_only=support_only if self.support_only is None else self.support_only,
+            deadband=dict(p.deadband if self.deadband is None else self.deadband),
             env_kwargs=self.environment_arguments(),
             env_complete=True,
         )
@@ -218,7 +225,7 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
-        for name in ("schedule_params", "env_kwargs"):
+        for name in ("schedule_params", "env_kwargs", "deadband"):
             data[name] = _plain(getattr(self, name))
         data["rewards"] = None if self.rewards is None else dict(self.rewards)
         return data

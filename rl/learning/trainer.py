@@ -283,6 +283,7 @@ def parent_system(config: TrainConfig, env: gym.Env) -> ParentSystem:
         target_speed=c.target_speed,
         strength=c.x0,
         support_only=c.support_only,
+        deadband=c.deadband,
     )
 
 
