@@ -17,8 +17,9 @@ import json
 import math
 import os
 import sys
+import warnings
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, TextIO
 
 COMMAND_MODULES = ("robots.cli", "toolbox.cli", "controllers.cli", "rl.faces.cli")
 USER_ERRORS: tuple[type[BaseException], ...] = (ValueError, FileNotFoundError, KeyError)
@@ -47,6 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     _headless_rendering()
+    warnings.showwarning = _show_warning
     args = build_parser().parse_args(argv)
     try:
         result = args.run(args)
@@ -64,6 +66,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         render = getattr(args, "render", None)
         print(render(result) if render else format_table(result))
     return 0
+
+
+_python_showwarning = warnings.showwarning
+
+
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """guidewalk's own warnings as one line, "guidewalk: warning: ...", on stderr; the others as
+    Python shows them."""
+    from toolbox.errors import GuidewalkWarning
+
+    if issubclass(category, GuidewalkWarning):
+        print(f"guidewalk: warning: {message}", file=sys.stderr)
+    else:
+        _python_showwarning(message, category, filename, lineno, file, line)
 
 
 def _headless_rendering() -> None:

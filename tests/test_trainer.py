@@ -328,3 +328,22 @@ def test_a_run_keeps_its_environment_when_the_profile_changes():
     fresh = make_env(TrainConfig(robot="infant-planar")).unwrapped
     assert fresh.action_mode == "position" and fresh.dt == pytest.approx(0.02)
     assert TrainConfig(robot="infant-planar").resolved().env_kwargs["control_step"] == 0.02
+
+
+def test_a_resume_on_other_library_versions_is_flagged_in_one_line(tmp_path, capsys):
+    import mujoco
+
+    train(tiny(600), tmp_path, progress=False)
+    path = tmp_path / RunDir.PROVENANCE
+    (first,) = json.loads(path.read_text())
+    assert first["step"] == 0 and first["versions"]["mujoco"] == mujoco.__version__
+    assert first["commit"] is None or len(first["commit"].removesuffix("+dirty")) == 12
+    first["versions"]["mujoco"] = "3.0.0"
+    path.write_text(json.dumps([first]))
+    code = guidewalk.main(["train", "--steps", "900", "--out", str(tmp_path), "--resume"])
+    err = capsys.readouterr().err
+    assert code == 0 and f"guidewalk: warning: {tmp_path} resumes at step 600" in err
+    assert f"(mujoco 3.0.0 -> {mujoco.__version__})" in err
+    assert [s["step"] for s in json.loads(path.read_text())] == [0, 600]
+    train(tiny(300), tmp_path, progress=False, overwrite=True)  # a new run: one session again
+    assert len(json.loads(path.read_text())) == 1

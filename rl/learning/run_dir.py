@@ -5,6 +5,8 @@ A run folder holds
 | file                 | what                                                                   |
 | -------------------- | ---------------------------------------------------------------------- |
 | `config.json`        | the resolved `TrainConfig` (`guidewalk train --config` takes it back)    |
+| `provenance.json`    | per training session (start, resumes): step, code commit, library        |
+|                      | versions, CPU (`rl.learning.provenance`)                                 |
 | `progress.csv`       | one row per iteration: the unassisted evaluation, assistance, returns   |
 | `schedule_log.json`  | the assistance schedule's decisions                                      |
 | `checkpoint.pt`      | everything a resume needs, as tensors and plain data (`torch.save`,    |
@@ -36,6 +38,7 @@ import torch
 
 from rl.learning.config import TrainConfig
 from rl.learning.ddpg import DDPG
+from rl.learning.provenance import differences, provenance
 from toolbox.errors import GuidewalkError
 
 __all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "RunDir", "RunExistsError"]
@@ -69,6 +72,7 @@ class RunDir:
     """A run folder (see the module docstring)."""
 
     CONFIG = "config.json"
+    PROVENANCE = "provenance.json"
     PROGRESS = "progress.csv"
     SCHEDULE_LOG = "schedule_log.json"
     CHECKPOINT = "checkpoint.pt"
@@ -79,7 +83,16 @@ class RunDir:
     EvalCallback keeps best_model: off-policy learners can lose a gait they found, and a
     researcher wants the one they saw walk."""
     TENSORBOARD = "tensorboard"
-    FILES = (CONFIG, PROGRESS, SCHEDULE_LOG, CHECKPOINT, OLD_CHECKPOINT, POLICY, BEST_POLICY)
+    FILES = (
+        CONFIG,
+        PROVENANCE,
+        PROGRESS,
+        SCHEDULE_LOG,
+        CHECKPOINT,
+        OLD_CHECKPOINT,
+        POLICY,
+        BEST_POLICY,
+    )
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -151,6 +164,16 @@ class RunDir:
         if not path.exists():
             raise FileNotFoundError(f"{path} not found: is {self.path} a guidewalk run?")
         return json.loads(path.read_text())
+
+    # -- provenance -----------------------------------------------------------------------
+    def record_session(self, step: int) -> list[str]:
+        """Append this machine's `provenance` to the run's sessions, as of `step`; returns what
+        differs from the session the run began with (empty for a new run)."""
+        path = self.path / self.PROVENANCE
+        sessions = json.loads(path.read_text()) if path.exists() else []
+        now = {"step": int(step), **provenance()}
+        _atomic_write(path, json.dumps([*sessions, now], indent=2).encode())
+        return differences(sessions[0], now) if sessions else []
 
     # -- progress -------------------------------------------------------------------------
     def append_progress(self, row: Mapping[str, Any]) -> None:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import copy
 import re
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -41,6 +42,7 @@ from rl.learning.evaluation import (
     selection_rank,
     summarise,
 )
+from rl.learning.provenance import MixedRunWarning
 from rl.learning.run_dir import CheckpointError, RunDir
 from toolbox.errors import GuidewalkError
 
@@ -296,6 +298,14 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
     learner = DDPGBatch([t.agent for t in trainers])
     for t in trainers:
         t.run_dir.write_config(t.config.to_dict())
+        changed = t.run_dir.record_session(t.step)
+        if changed:
+            warnings.warn(
+                f"{t.run_dir.path} resumes at step {t.step} on other code or versions than it "
+                f"began with ({'; '.join(changed)}): its learning curve mixes them",
+                MixedRunWarning,
+                stacklevel=2,
+            )
     last: list[dict[str, Any]] = [{} for _ in trainers]
     iteration: list[tuple[int, int, float] | None] = [None] * len(trainers)
     """Per run, its current iteration's (first step, last step, start time)."""
