@@ -179,6 +179,30 @@ def test_train_command_passes_its_options(tmp_path, capsys):
     assert config["ddpg"]["hidden"] == [16, 16]
 
 
+def test_gait_terms_environment_and_noise_from_the_command_line(tmp_path, capsys):
+    argv = ["train", "--robot", "infant", "--steps", "50", "--eval-every", "50", "--no-progress"]
+    first, again = tmp_path / "first", tmp_path / "again"
+    options = ["--gait-reward", "alive=0.1", "--gait-reward", "swing=0"]
+    options += ["--env", "saturation_angle=0.1", "--noise", "0.05"]
+    assert guidewalk.main([*argv, *options, "--out", str(first)]) == 0
+    config = json.loads((first / "config.json").read_text())
+    # the profile's speed and step terms stay, swing is dropped, alive is added to the preset
+    assert config["gait_rewards"] == {"speed": 0.05, "step": 1.0, "alive": 0.1}
+    assert config["rewards"] == {"or": 0.01, "jerk": 0.001, "fall": 10.0, **config["gait_rewards"]}
+    assert config["env_kwargs"]["saturation_angle"] == 0.1
+    assert config["env_kwargs"]["action_mode"] == "position"  # the profile's, kept
+    assert config["ddpg"]["gaussian_sigma"] == 0.05
+    rerun = ["train", "--config", str(first / "config.json"), "--gait-reward", "alive=0.2"]
+    assert guidewalk.main([*rerun, "--out", str(again), "--no-progress"]) == 0
+    assert json.loads((again / "config.json").read_text())["rewards"]["alive"] == 0.2
+    for bad, message in (
+        (["--gait-reward", "fall=3"], "--gait-reward fall: a gait term is one of alive"),
+        (["--env", "saturaton_angle=0.1"], "Infant-v0 takes no argument saturaton_angle"),
+    ):
+        assert guidewalk.main([*argv, *bad, "--out", str(tmp_path / "bad")]) == 2
+        assert message in capsys.readouterr().err and not (tmp_path / "bad").exists()
+
+
 @pytest.mark.parametrize("option", [["--x0", "1"], ["--schedule-param", "decay_steps"]])
 def test_train_command_rejects_malformed_options(option, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:

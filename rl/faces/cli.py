@@ -458,11 +458,15 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
         given["schedule_params"] = dict(args.schedule_param)
     if args.deadband is not None:
         given["deadband"] = dict(args.deadband)
-    learner = (args.net, args.learning_starts, args.final_init, args.mirror_loss)
+    learner = (args.net, args.learning_starts, args.final_init, args.mirror_loss, args.noise)
     if args.config is None:
         defaults = {k: v for k, v in _DEFAULTS.items() if k in _TRAIN_FIELDS and v is not None}
         fields = {**defaults, **given}
-        return TrainConfig(**fields, ddpg=_ddpg(args, fields["robot"]))
+        return TrainConfig(
+            **fields,
+            **_terms_and_environment(args, TrainConfig(robot=fields["robot"])),
+            ddpg=_ddpg(args, fields["robot"]),
+        )
     try:
         data = json.loads(args.config.read_text())
     except FileNotFoundError:
@@ -472,7 +476,33 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     config = TrainConfig.from_dict(data)
     if args.td3 or any(option is not None for option in learner):
         given["ddpg"] = _ddpg(args, given.get("robot", config.robot))
+    given.update(_terms_and_environment(args, config))
+    if "gait_rewards" in given:  # the run's weights, made again from its preset and the terms
+        given["rewards"] = None
     return config.updated(given)
+
+
+def _terms_and_environment(args: argparse.Namespace, config: TrainConfig) -> dict[str, Any]:
+    """The TrainConfig fields that --gait-reward and --env set, over `config`'s terms and
+    environment arguments; {} for options not given."""
+    from rl.envs.reward_terms import TERMS
+    from rl.learning.config import REWARDS
+
+    fields: dict[str, Any] = {}
+    if args.gait_reward is not None:
+        preset = {term for weights in REWARDS.values() for term in weights} | {"progress"}
+        for term, _ in args.gait_reward:
+            if term in preset or term not in TERMS:
+                raise ValueError(
+                    f"--gait-reward {term}: a gait term is one of "
+                    f"{', '.join(t for t in TERMS if t not in preset)} (the preset's terms are "
+                    f"set by --reward and --distance-reward)"
+                )
+        terms = {**config.gait_terms(), **dict(args.gait_reward)}
+        fields["gait_rewards"] = {term: w for term, w in terms.items() if w != 0}
+    if args.env is not None:
+        fields["env_kwargs"] = {**config.env_kwargs, **dict(args.env)}
+    return fields
 
 
 def _train(args: argparse.Namespace) -> dict[str, Any]:
@@ -537,7 +567,26 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         help="the parent leaves this balance error alone and catches beyond it, e.g. roll=0.2 "
         "(rad) or height=0.03 (m); repeatable (default: the robot's profile)",
     )
+    parser.add_argument(
+        "--gait-reward",
+        action="append",
+        type=_param,
+        metavar="TERM=WEIGHT",
+        help="a reward term added to the preset, over the robot's profile (rl.envs.reward_terms; "
+        "e.g. alive=0.1; 0 drops one of the profile's); repeatable",
+    )
+    parser.add_argument(
+        "--env",
+        action="append",
+        type=_param,
+        metavar="NAME=VALUE",
+        help="an argument of the environment, over the robot's profile (e.g. "
+        "saturation_angle=0.1; see the environment's docstring); repeatable",
+    )
     parser.add_argument("--net", help="hidden layer widths, e.g. 400,300 (default: 64,64)")
+    parser.add_argument(
+        "--noise", type=float, metavar="SIGMA", help="Gaussian exploration noise (default: 0.1)"
+    )
     parser.add_argument(
         "--td3",
         action="store_true",
@@ -573,6 +622,7 @@ def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
         distance_reward=args.distance_reward,
         mirror=args.mirror,
         deadband=None if args.deadband is None else dict(args.deadband),
+        **_terms_and_environment(args, TrainConfig(robot=fields["robot"])),
         ddpg=_ddpg(args, fields["robot"]),
         **fields,
     )
@@ -592,6 +642,8 @@ def _ddpg(args: argparse.Namespace, robot: str) -> DDPGConfig:
         options["final_init"] = None if args.final_init == "fan-in" else 3e-3
     if args.mirror_loss is not None:
         options["mirror_loss"] = args.mirror_loss
+    if args.noise is not None:
+        options["gaussian_sigma"] = args.noise
     return default_learner(robot, args.td3, **options)
 
 

@@ -9,6 +9,7 @@ configuration takes the new robot's defaults.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
@@ -84,8 +85,11 @@ class TrainConfig:
     "progress" step by step as it accrues, "none" not at all (where gait terms carry the task);
     None takes the profile's."""
     rewards: Mapping[str, float] | None = None
-    """The reward terms' weights, overriding the preset; None: the preset with the profile's
-    distance reward and gait terms (what `resolved` writes here)."""
+    """The reward terms' weights, overriding the preset; None: the preset with the distance
+    reward and `gait_rewards` (what `resolved` writes here)."""
+    gait_rewards: Mapping[str, float] | None = None
+    """The reward terms added to the preset (e.g. {"alive": 0.1}); None takes the profile's
+    (`RobotProfile.gait_rewards`)."""
     automaton: str = "harnack"
     """Automaton variant of the orthant reward."""
     parent: str = "tuned"
@@ -162,13 +166,9 @@ class TrainConfig:
             check_deadband(self.deadband, parent_axes(self.robot))
         if self.ddpg is None:
             object.__setattr__(self, "ddpg", default_learner(self.robot))
-        if (self.mirror or self.ddpg.mirror_loss) and not hasattr(
-            gym.envs.registration.load_env_creator(p.entry_point), "mirror"
-        ):  # here rather than in the trainer, so that no run folder is made for it
-            raise ValueError(
-                f"{self.robot}'s environment has no left-right mirror maps, which mirrored "
-                f"transitions and the mirror loss need"
-            )
+        if self.env_kwargs or self.mirror or self.ddpg.mirror_loss:
+            # here rather than in the trainer, so that no run folder is made for them
+            _check_environment(p, self.env_kwargs, bool(self.mirror or self.ddpg.mirror_loss))
         self.weights()
 
     def profile(self) -> RobotProfile:
@@ -180,8 +180,12 @@ class TrainConfig:
             return dict(self.rewards)
         p = self.profile()
         return reward_weights(
-            self.reward, self.distance_reward or p.distance_reward, p.gait_rewards
+            self.reward, self.distance_reward or p.distance_reward, self.gait_terms()
         )
+
+    def gait_terms(self) -> dict[str, float]:
+        """The reward terms this run adds to its preset: `gait_rewards`, else the profile's."""
+        return dict(self.profile().gait_rewards if self.gait_rewards is None else self.gait_rewards)
 
     def resolved(self) -> TrainConfig:
         """This configuration with every robot-dependent None filled from the profile (the
@@ -195,6 +199,7 @@ class TrainConfig:
             self,
             distance_reward=self.distance_reward or p.distance_reward,
             rewards=self.weights(),
+            gait_rewards=self.gait_terms(),
             schedule_params=params,
             withdraw_steps=(
                 max(1, int(0.8 * self.steps))
@@ -225,7 +230,7 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
-        for name in ("schedule_params", "env_kwargs", "deadband"):
+        for name in ("schedule_params", "env_kwargs", "deadband", "gait_rewards"):
             data[name] = _plain(getattr(self, name))
         data["rewards"] = None if self.rewards is None else dict(self.rewards)
         return data
@@ -250,6 +255,22 @@ class TrainConfig:
         if unknown:
             raise ValueError(f"TrainConfig has no field(s) {', '.join(sorted(unknown))}")
         return replace(self, **top, ddpg=replace(top.get("ddpg", self.ddpg), **ddpg))
+
+
+def _check_environment(p: RobotProfile, kwargs: Mapping[str, Any], mirrored: bool) -> None:
+    """ValueError for keyword arguments that the robot's environment does not take, or for a
+    mirror that it cannot make."""
+    env_class = gym.envs.registration.load_env_creator(p.entry_point)
+    unknown = set(kwargs) - set(inspect.signature(env_class).parameters)
+    if unknown:
+        raise ValueError(
+            f"{p.env_id} takes no argument {', '.join(sorted(unknown))} (see its docstring)"
+        )
+    if mirrored and not hasattr(env_class, "mirror"):
+        raise ValueError(
+            f"{p.robot}'s environment has no left-right mirror maps, which mirrored "
+            f"transitions and the mirror loss need"
+        )
 
 
 def _plain(value: Any) -> Any:
