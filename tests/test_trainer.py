@@ -371,3 +371,9 @@ def test_a_resume_on_other_library_versions_is_flagged_in_one_line(tmp_path, cap
     assert [s["step"] for s in json.loads(path.read_text())] == [0, 600]
     train(tiny(300), tmp_path, progress=False, overwrite=True)  # a new run: one session again
     assert len(json.loads(path.read_text())) == 1
+
+
+def test_an_old_runs_added_terms_are_read_from_its_weights():
+    # a config.json from before gait_rewards: the terms no preset has are the run's gait terms
+    old = {"robot": "infant", "rewards": {"or": 0.01, "fall": 10.0, "alive": 0.1, "step": 1.0}}
+    assert TrainConfig.from_dict(old).gait_terms() == {"alive": 0.1, "step": 1.0}

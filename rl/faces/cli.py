@@ -486,17 +486,16 @@ def _terms_and_environment(args: argparse.Namespace, config: TrainConfig) -> dic
     """The TrainConfig fields that --gait-reward and --env set, over `config`'s terms and
     environment arguments; {} for options not given."""
     from rl.envs.reward_terms import TERMS
-    from rl.learning.config import REWARDS
+    from rl.learning.config import PRESET_TERMS
 
     fields: dict[str, Any] = {}
     if args.gait_reward is not None:
-        preset = {term for weights in REWARDS.values() for term in weights} | {"progress"}
         for term, _ in args.gait_reward:
-            if term in preset or term not in TERMS:
+            if term in PRESET_TERMS or term not in TERMS:
                 raise ValueError(
                     f"--gait-reward {term}: a gait term is one of "
-                    f"{', '.join(t for t in TERMS if t not in preset)} (the preset's terms are "
-                    f"set by --reward and --distance-reward)"
+                    f"{', '.join(t for t in TERMS if t not in PRESET_TERMS)} (the preset's terms "
+                    f"are set by --reward and --distance-reward)"
                 )
         terms = {**config.gait_terms(), **dict(args.gait_reward)}
         fields["gait_rewards"] = {term: w for term, w in terms.items() if w != 0}

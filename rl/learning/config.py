@@ -25,6 +25,7 @@ from robots.compass import CompassParams, compass_description
 from robots.description import RobotDescription
 
 __all__ = [
+    "PRESET_TERMS",
     "REWARDS",
     "TrainConfig",
     "default_learner",
@@ -34,6 +35,9 @@ __all__ = [
 ]
 
 _PENALTIES = {"jerk": 0.001, "fall": 10.0, "distance": 1.0}
+PRESET_TERMS = frozenset({"or", "for", "progress", *_PENALTIES})
+"""The terms the presets set (the distance paid at the end or as "progress"); every other term
+of `rl.envs.reward_terms` is a gait term, added by the profile or the run."""
 REWARDS: dict[str, dict[str, float]] = {
     # Harnack et al.'s weights: jerk 0.001, fall 10, final distance 1, and the shaping term 0.01
     # (0.005 each when combined).
@@ -184,8 +188,13 @@ class TrainConfig:
         )
 
     def gait_terms(self) -> dict[str, float]:
-        """The reward terms this run adds to its preset: `gait_rewards`, else the profile's."""
-        return dict(self.profile().gait_rewards if self.gait_rewards is None else self.gait_rewards)
+        """The reward terms this run adds to its preset: `gait_rewards`; else, with `rewards`
+        given, those of its terms that no preset has; else the profile's."""
+        if self.gait_rewards is not None:
+            return dict(self.gait_rewards)
+        if self.rewards is not None:
+            return {term: w for term, w in self.rewards.items() if term not in PRESET_TERMS}
+        return dict(self.profile().gait_rewards)
 
     def resolved(self) -> TrainConfig:
         """This configuration with every robot-dependent None filled from the profile (the
