@@ -3,9 +3,11 @@
 import json
 import math
 
+import numpy as np
 import pytest
 
 from rl.learning.ddpg import DDPGConfig
+from rl.learning.evaluation import evaluate_run
 from rl.learning.experiment import (
     MODELS,
     TABLE_METRICS,
@@ -78,11 +80,18 @@ def test_local_experiment_writes_table_and_figure(tmp_path):
     row = summary["table"]["p+or"]
     assert row["distance_10s"]["n"] == 2 and 0 <= row["seeds_walking"] <= 2
     assert row["best_distance"]["median"] >= 0.0
-    assert set(summary["table"]["for"]["u_test_p"]) == {"steps_to_walk", "best_distance"}
+    row_for = summary["table"]["for"]
+    assert set(row_for["u_test_p"]) == {"steps_to_walk", "best_distance"}
     for name in ("table.csv", "table.md", "learning_curves.png", "summary.json"):
         assert (tmp_path / name).stat().st_size > 0
     assert json.loads((tmp_path / "summary.json").read_text())["threshold"] == 0.5
     assert (tmp_path / "for" / "seed1" / "policy.pt").exists()
+    # each run is judged from `guidewalk evaluate DIR --best`'s starts: the table's figures
+    distances = []
+    for seed in (0, 1):
+        run = tmp_path / "for" / f"seed{seed}"
+        distances.append(evaluate_run(run, best=(run / "best_policy.pt").exists())["distance_10s"])
+    assert row_for["distance_10s"]["median"] == pytest.approx(np.median(distances), rel=1e-12)
 
 
 def test_ray_backend_on_a_local_instance(tmp_path):

@@ -84,14 +84,16 @@ def _run_seeds(
     for seed in seeds:
         run = RunDir.seed_folder(out, seed)
         best = run.joinpath(RunDir.BEST_POLICY).exists()  # absent if every evaluation fell
-        result = evaluate_run(run, episodes=EVALUATION_STARTS, seed=seed, best=best)
+        result = evaluate_run(run, episodes=EVALUATION_STARTS, best=best)
         result["in_band"] = float(result.get("in_band", False))
         results[seed] = result
     return results
 
 
 EVALUATION_STARTS = 20
-"""Perturbed starts each run's best policy is evaluated from for the table."""
+"""Perturbed starts each run's best policy is evaluated from for the table: those of `guidewalk
+evaluate DIR --best` (its default start seed), the same for every model and seed, so that the
+table's figures are what `evaluate` prints and the models are compared on common starts."""
 
 
 class ExperimentResumeError(ValueError):
