@@ -456,15 +456,13 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     given = {name: getattr(args, name) for name in _TRAIN_FIELDS if getattr(args, name) is not None}
     if args.schedule_param is not None:
         given["schedule_params"] = dict(args.schedule_param)
-    if args.deadband is not None:
-        given["deadband"] = dict(args.deadband)
     learner = (args.net, args.learning_starts, args.final_init, args.mirror_loss, args.noise)
     if args.config is None:
         defaults = {k: v for k, v in _DEFAULTS.items() if k in _TRAIN_FIELDS and v is not None}
         fields = {**defaults, **given}
         return TrainConfig(
             **fields,
-            **_terms_and_environment(args, TrainConfig(robot=fields["robot"])),
+            **_profile_overrides(args, TrainConfig(robot=fields["robot"])),
             ddpg=_ddpg(args, fields["robot"]),
         )
     try:
@@ -476,19 +474,21 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     config = TrainConfig.from_dict(data)
     if args.td3 or any(option is not None for option in learner):
         given["ddpg"] = _ddpg(args, given.get("robot", config.robot))
-    given.update(_terms_and_environment(args, config))
+    given.update(_profile_overrides(args, config))
     if "gait_rewards" in given:  # the run's weights, made again from its preset and the terms
         given["rewards"] = None
     return config.updated(given)
 
 
-def _terms_and_environment(args: argparse.Namespace, config: TrainConfig) -> dict[str, Any]:
-    """The TrainConfig fields that --gait-reward and --env set, over `config`'s terms and
-    environment arguments; {} for options not given."""
+def _profile_overrides(args: argparse.Namespace, config: TrainConfig) -> dict[str, Any]:
+    """The TrainConfig fields that --deadband, --gait-reward and --env set, the last two over
+    `config`'s terms and environment arguments; {} for options not given."""
     from rl.envs.reward_terms import TERMS
     from rl.learning.config import PRESET_TERMS
 
     fields: dict[str, Any] = {}
+    if args.deadband is not None:
+        fields["deadband"] = dict(args.deadband)
     if args.gait_reward is not None:
         for term, _ in args.gait_reward:
             if term in PRESET_TERMS or term not in TERMS:
@@ -620,8 +620,7 @@ def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
         withdraw_steps=args.withdraw_steps,
         distance_reward=args.distance_reward,
         mirror=args.mirror,
-        deadband=None if args.deadband is None else dict(args.deadband),
-        **_terms_and_environment(args, TrainConfig(robot=fields["robot"])),
+        **_profile_overrides(args, TrainConfig(robot=fields["robot"])),
         ddpg=_ddpg(args, fields["robot"]),
         **fields,
     )
