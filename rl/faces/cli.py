@@ -563,7 +563,7 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         action="append",
         type=_param,
         metavar="AXIS=VALUE",
-        help="the parent leaves this balance error alone and catches beyond it, e.g. roll=0.2 "
+        help="the parent leaves this balance error alone and catches beyond it, e.g. roll=0.05 "
         "(rad) or height=0.03 (m); repeatable (default: the robot's profile)",
     )
     parser.add_argument(

@@ -143,7 +143,7 @@ class TrainConfig:
     (`ParentSystem(support_only=True)`); None takes the profile's, else False."""
     deadband: Mapping[str, float] | None = None
     """Per balance axis, the error the parent leaves alone (`ParentSystem`'s deadband, e.g.
-    {"roll": 0.2, "pitch": 0.2}); None takes the profile's."""
+    {"roll": 0.05, "pitch": 0.05}); None takes the profile's."""
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     """Keyword arguments of the environment, over the profile's (unless `env_complete`)."""
     env_complete: bool = False
