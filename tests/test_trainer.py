@@ -197,6 +197,7 @@ def test_gait_terms_environment_and_noise_from_the_command_line(tmp_path, capsys
     assert json.loads((again / "config.json").read_text())["rewards"]["alive"] == 0.2
     for bad, message in (
         (["--gait-reward", "fall=3"], "--gait-reward fall: a gait term is one of alive"),
+        (["--gait-reward", "alive=abc"], "reward weight 'alive' must be a number, got 'abc'"),
         (["--env", "saturaton_angle=0.1"], "Infant-v0 takes no argument saturaton_angle"),
     ):
         assert guidewalk.main([*argv, *bad, "--out", str(tmp_path / "bad")]) == 2

@@ -114,7 +114,10 @@ def check_weights(rewards: Mapping[str, float] | None) -> dict[str, float]:
             f"unknown reward term(s) {', '.join(unknown)}; choose from {', '.join(TERMS)}"
         )
     for name, weight in weights.items():
-        value = float(weight)
+        try:
+            value = float(weight)
+        except (TypeError, ValueError):
+            raise ValueError(f"reward weight {name!r} must be a number, got {weight!r}") from None
         if value != value or value in (float("inf"), float("-inf")):
             raise ValueError(f"reward weight {name!r} must be finite, got {weight}")
         weights[name] = value

@@ -19,6 +19,7 @@ import gymnasium as gym
 import rl  # noqa: F401  (registers the environments)
 from controllers.assistance import Assistance
 from controllers.parent import check_deadband, parent_axes
+from rl.envs.reward_terms import check_weights
 from rl.learning.ddpg import DDPGConfig
 from rl.profiles import RobotProfile, profile
 from robots.compass import CompassParams, compass_description
@@ -35,9 +36,6 @@ __all__ = [
 ]
 
 _PENALTIES = {"jerk": 0.001, "fall": 10.0, "distance": 1.0}
-PRESET_TERMS = frozenset({"or", "for", "progress", *_PENALTIES})
-"""The terms the presets set (the distance paid at the end or as "progress"); every other term
-of `rl.envs.reward_terms` is a gait term, added by the profile or the run."""
 REWARDS: dict[str, dict[str, float]] = {
     # Harnack et al.'s weights: jerk 0.001, fall 10, final distance 1, and the shaping term 0.01
     # (0.005 each when combined).
@@ -47,6 +45,9 @@ REWARDS: dict[str, dict[str, float]] = {
 }
 """Reward presets by the name `guidewalk train --reward` takes; a robot's profile adds its gait
 terms (`RobotProfile.gait_rewards`) to each."""
+PRESET_TERMS = frozenset({"progress", *(term for weights in REWARDS.values() for term in weights)})
+"""The terms the presets set (the distance paid at the end or as "progress"); every other term
+of `rl.envs.reward_terms` is a gait term, added by the profile or the run."""
 
 
 def reward_weights(
@@ -63,7 +64,7 @@ def reward_weights(
         del weights["distance"]
     elif distance != "final":
         raise ValueError(f'distance_reward must be "final", "progress" or "none", got {distance!r}')
-    for term, weight in (extra or {}).items():
+    for term, weight in check_weights(extra or {}).items():
         weights[term] = weights.get(term, 0.0) + weight
     return weights
 
