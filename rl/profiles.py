@@ -100,6 +100,13 @@ class RobotProfile:
     balance: tuple[float, bool] | None = None
     """(target height (m), support only) of the parent's balance; None: its standing height,
     held two-sided."""
+    schedule: str = "curriculum"
+    """How the help is withdrawn (`TrainConfig.schedule`)."""
+    x0: tuple[float, float] = (1.0, 1.0)
+    """Initial help (balance, propulsion), as multiples of the tuned gains."""
+    withdraw: float = 0.8
+    """Share of the steps by which the linear schedule withdraws the help (the exponential one
+    to 1 %)."""
     deadband: Mapping[str, float] = field(default_factory=_frozen)
     """Per balance axis, the error the parent leaves alone (`ParentSystem`'s deadband): help
     that catches falls rather than holds a pose; empty: a PD hold on every axis."""
@@ -132,6 +139,8 @@ class RobotProfile:
     def __post_init__(self) -> None:
         if self.robot not in ROBOTS:
             raise ValueError(f"profile of {self.robot!r}, which is not in the robot registry")
+        if not 0.0 < self.withdraw <= 1.0:
+            raise ValueError(f"withdraw must lie in (0, 1], got {self.withdraw}")
         if self.distance_reward not in ("final", "progress", "none"):
             raise ValueError(f"distance_reward must be final or progress: {self.distance_reward}")
         for name in ("gait_rewards", "deadband", "curriculum", "learner", "env_kwargs"):
@@ -195,6 +204,10 @@ _INFANT_PLANAR = RobotProfile(
     # put one seed in the band (README, "The infant's gait").
     learner={"mirror_loss": 4.0},
     gait_band=_TODDLER,
+    # Every infant round of the README withdrew the help linearly over the first 50k of 500k
+    # steps (its commands give it as --schedule linear --withdraw-steps 50000).
+    schedule="linear",
+    withdraw=0.1,
     curriculum=_WITHDRAW_WITHIN_BUDGET,
     # The helped transitions' next states carry the parent's forces: an off-policy
     # critic replaying them goes on predicting help that is gone. With the
@@ -209,6 +222,17 @@ _INFANT_3D = replace(
     env_id="guidewalk/Infant-v0",
     entry_point="rl.envs.legged:InfantEnv",
     gait_band=_TODDLER_3D,
+    # The 3D scouts (seed 0, README "The infant in 3D"): with servos saturating at 0.3 rad the
+    # legs cannot hold the body (ankle stiffness 12.6 N m/rad against m g h ~ 46); at 0.1 rad
+    # zero action stands. Exploration noise of 0.1 felled it within a second, 0.05 did not;
+    # `alive` pays standing while it learns to. The balance help taught it to lean on the
+    # catch (all 58 unassisted evaluations over 1M steps fell, a spotter's deadband too);
+    # propulsion alone, withdrawn over 600k of 3M steps, gave the first unassisted walker.
+    gait_rewards={**_INFANT_PLANAR.gait_rewards, "alive": 0.1},
+    env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
+    learner={**_INFANT_PLANAR.learner, "gaussian_sigma": 0.05},
+    x0=(0.0, 1.0),
+    withdraw=0.2,
 )
 
 PROFILES: Mapping[str, RobotProfile] = MappingProxyType(

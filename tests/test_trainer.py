@@ -182,16 +182,16 @@ def test_train_command_passes_its_options(tmp_path, capsys):
 def test_gait_terms_environment_and_noise_from_the_command_line(tmp_path, capsys):
     argv = ["train", "--robot", "infant", "--steps", "50", "--eval-every", "50", "--no-progress"]
     first, again = tmp_path / "first", tmp_path / "again"
-    options = ["--gait-reward", "alive=0.1", "--gait-reward", "swing=0"]
-    options += ["--env", "saturation_angle=0.1", "--noise", "0.05"]
+    options = ["--gait-reward", "single=0.02", "--gait-reward", "swing=0"]
+    options += ["--env", "saturation_angle=0.2", "--noise", "0.08"]
     assert guidewalk.main([*argv, *options, "--out", str(first)]) == 0
     config = json.loads((first / "config.json").read_text())
-    # the profile's speed and step terms stay, swing is dropped, alive is added to the preset
-    assert config["gait_rewards"] == {"speed": 0.05, "step": 1.0, "alive": 0.1}
+    # the profile's terms stay, swing is dropped, single is added to the preset
+    assert config["gait_rewards"] == {"speed": 0.05, "step": 1.0, "alive": 0.1, "single": 0.02}
     assert config["rewards"] == {"or": 0.01, "jerk": 0.001, "fall": 10.0, **config["gait_rewards"]}
-    assert config["env_kwargs"]["saturation_angle"] == 0.1
+    assert config["env_kwargs"]["saturation_angle"] == 0.2
     assert config["env_kwargs"]["action_mode"] == "position"  # the profile's, kept
-    assert config["ddpg"]["gaussian_sigma"] == 0.05
+    assert config["ddpg"]["gaussian_sigma"] == 0.08
     rerun = ["train", "--config", str(first / "config.json"), "--gait-reward", "alive=0.2"]
     assert guidewalk.main([*rerun, "--out", str(again), "--no-progress"]) == 0
     assert json.loads((again / "config.json").read_text())["rewards"]["alive"] == 0.2
@@ -210,6 +210,18 @@ def test_train_command_rejects_malformed_options(option, tmp_path, capsys):
         guidewalk.main(["train", *option, "--out", str(tmp_path)])
     assert exit_.value.code == 2
     assert "expected" in capsys.readouterr().err
+
+
+def test_the_profile_sets_the_help_and_the_options_override_it():
+    infant = TrainConfig(robot="infant", steps=1000).resolved()
+    assert (infant.schedule, infant.x0, infant.withdraw_steps) == ("linear", (0.0, 1.0), 200)
+    planar = TrainConfig(robot="infant-planar", steps=500_000).resolved()
+    assert (planar.schedule, planar.x0, planar.withdraw_steps) == ("linear", (1.0, 1.0), 50_000)
+    assert TrainConfig(robot="compass", steps=100).resolved().schedule == "curriculum"
+    given = TrainConfig(robot="infant", steps=100, schedule="constant", x0=(0.5, 0.0))
+    assert (given.resolved().schedule, given.resolved().x0) == ("constant", (0.5, 0.0))
+    with pytest.raises(ValueError, match="withdraw must lie in"):
+        replace(PROFILES["compass"], withdraw=0.0)
 
 
 def test_distance_reward_is_paid_as_the_robot_needs():

@@ -83,21 +83,6 @@ def register(
         choices=("tuned", "none"),
         help="tuned: the parent system's PD help; none: no help",
     )
-    _option(
-        train,
-        "--schedule",
-        "curriculum",
-        choices=("curriculum", "linear", "exponential", "constant"),
-        help="how the parent's help is withdrawn (default: the learner-centred curriculum)",
-    )
-    _option(
-        train,
-        "--x0",
-        (1.0, 1.0),
-        type=_pair,
-        metavar="BALANCE,PROPULSION",
-        help="initial help, as multiples of the tuned gains (default: 1,1)",
-    )
     train.add_argument(
         "--schedule-param",
         action="append",
@@ -175,12 +160,6 @@ def register(
         "--models", default="p+or,or,p+for,for", help="comma-separated models to run"
     )
     experiment.add_argument(
-        "--schedule",
-        default="curriculum",
-        choices=("curriculum", "linear", "exponential", "constant"),
-        help="how the parent's help is withdrawn in the p+ models",
-    )
-    experiment.add_argument(
         "--eval-every", type=int, default=5_000, help="steps between unassisted evaluations"
     )
     _add_learner_options(experiment)
@@ -253,12 +232,6 @@ def register(
     bench_learn.add_argument("--reward", default="or", help="reward preset: or, for, or+for")
     bench_learn.add_argument(
         "--parent", default="none", choices=("tuned", "none"), help="guidewalk's run's parent"
-    )
-    bench_learn.add_argument(
-        "--schedule",
-        default="curriculum",
-        choices=("curriculum", "linear", "exponential", "constant"),
-        help="how the parent's help is withdrawn (with --parent tuned)",
     )
     _add_learner_options(bench_learn)
     bench_learn.set_defaults(run=_bench_learn)
@@ -541,10 +514,23 @@ def _train(args: argparse.Namespace) -> dict[str, Any]:
 def _add_learner_options(parser: argparse.ArgumentParser) -> None:
     """The options of `train` and `experiment` that shape how each run learns."""
     parser.add_argument(
+        "--schedule",
+        choices=("curriculum", "linear", "exponential", "constant"),
+        help="how the parent's help is withdrawn (default: the robot's profile, rl.profiles; "
+        "the learner-centred curriculum in most)",
+    )
+    parser.add_argument(
+        "--x0",
+        type=_pair,
+        metavar="BALANCE,PROPULSION",
+        help="initial help, as multiples of the tuned gains (default: the robot's profile; "
+        "1,1 in most)",
+    )
+    parser.add_argument(
         "--withdraw-steps",
         type=int,
         help="linear schedule: steps until the help is gone; exponential: until 1 %% is left "
-        "(default: 80 %% of --steps)",
+        "(default: the robot's profile's share of --steps, 80 %% in most)",
     )
     parser.add_argument(
         "--distance-reward",
@@ -617,6 +603,8 @@ def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
     from rl.learning.config import TrainConfig
 
     return TrainConfig(
+        schedule=args.schedule,
+        x0=args.x0,
         withdraw_steps=args.withdraw_steps,
         distance_reward=args.distance_reward,
         mirror=args.mirror,
@@ -739,9 +727,7 @@ def _experiment(args: argparse.Namespace) -> dict[str, Any]:
 
     from rl.learning.experiment import run_experiment
 
-    base = _learner_config(
-        args, robot=args.robot, steps=args.steps, schedule=args.schedule, eval_every=args.eval_every
-    )
+    base = _learner_config(args, robot=args.robot, steps=args.steps, eval_every=args.eval_every)
     return run_experiment(
         base,
         args.seeds,
@@ -785,7 +771,6 @@ def _bench_learn(args: argparse.Namespace) -> dict[str, Any]:
         robot=args.robot,
         reward=args.reward,
         parent=args.parent,
-        schedule=args.schedule,
         steps=args.steps,
     )
     return benchmark_learning(

@@ -99,23 +99,26 @@ class TrainConfig:
     """Automaton variant of the orthant reward."""
     parent: str = "tuned"
     """"tuned": the parent system with CasADi-tuned gains; "none": no help."""
-    schedule: str = "curriculum"
-    """How the help is withdrawn: "curriculum", "linear", "exponential" or "constant"."""
+    schedule: str | None = None
+    """How the help is withdrawn: "curriculum", "linear", "exponential" or "constant"; None
+    takes the profile's."""
     schedule_params: Mapping[str, Any] = field(default_factory=dict)
     """Extra arguments of the schedule (e.g. decay_steps, half_life); decays default to
     withdrawing the help by `withdraw_steps`, the curriculum to Yu's `CurriculumParams`
     updated with the profile's."""
     withdraw_steps: int | None = None
     """Steps by which the linear schedule reaches x = 0 and the exponential one 1 % of x0;
-    None is 80 % of `steps`. The curriculum withdraws as fast as the learner allows."""
+    None is the profile's share of `steps` (`RobotProfile.withdraw`). The curriculum withdraws
+    as fast as the learner allows."""
     refill: int | None = None
     """When the help first reaches x = 0, empty the replay buffer and pause the updates until
     it holds `refill` unassisted transitions; 0 keeps the buffer, None takes the profile's."""
     mirror: bool | None = None
     """Add every transition's left-right mirror image to the replay buffer (`rl.envs.mirror`);
     None takes the profile's."""
-    x0: tuple[float, float] = (1.0, 1.0)
-    """Initial assistance (balance, propulsion), as multiples of the tuned gains."""
+    x0: tuple[float, float] | None = None
+    """Initial assistance (balance, propulsion), as multiples of the tuned gains; None takes
+    the profile's."""
     steps: int = 100_000
     """Environment steps of training."""
     seed: int = 0
@@ -202,7 +205,8 @@ class TrainConfig:
         balance height, which needs the tuned robot, stays None when the profile has none)."""
         p = self.profile()
         params = dict(self.schedule_params)
-        if self.schedule == "curriculum":
+        schedule = self.schedule or p.schedule
+        if schedule == "curriculum":
             params = {**p.curriculum, **params}
         balance_height, support_only = p.balance or (None, False)
         return replace(
@@ -210,9 +214,11 @@ class TrainConfig:
             distance_reward=self.distance_reward or p.distance_reward,
             rewards=self.weights(),
             gait_rewards=self.gait_terms(),
+            schedule=schedule,
             schedule_params=params,
+            x0=tuple(p.x0 if self.x0 is None else self.x0),
             withdraw_steps=(
-                max(1, int(0.8 * self.steps))
+                max(1, int(p.withdraw * self.steps))
                 if self.withdraw_steps is None
                 else self.withdraw_steps
             ),
@@ -253,7 +259,8 @@ class TrainConfig:
         ddpg = _known(DDPGConfig, values.get("ddpg", {}))
         ddpg["hidden"] = tuple(ddpg.get("hidden", (64, 64)))
         values["ddpg"] = DDPGConfig(**ddpg)
-        values["x0"] = tuple(values.get("x0", (1.0, 1.0)))
+        if values.get("x0") is not None:
+            values["x0"] = tuple(values["x0"])
         values["env_complete"] = True  # a run's: resolved when it was written
         return cls(**values)
 
