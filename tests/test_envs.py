@@ -173,6 +173,24 @@ def test_single_support_is_paid_on_the_steps_with_one_foot_down():
     env.close()
 
 
+def test_width_charges_the_feet_apart_beyond_the_target():
+    targets = {"target_width": 0.05}
+    env = make("guidewalk/Infant-v0", rewards={"width": 0.5}, reward_targets=targets)
+    _, info = env.reset(seed=0)
+    assert info["foot_width"] == pytest.approx(0.102, abs=0.002)  # hips 5.1 cm either side
+    env.action_space.seed(0)
+    paid = []
+    for _ in range(10):
+        _, reward, _, _, info = env.step(env.action_space.sample())
+        excess = (info["foot_width"] - 0.05) / 0.05
+        assert reward == pytest.approx(-0.5 * min(1.0, max(0.0, excess)))
+        paid.append(reward)
+    assert min(paid) == -0.5 and max(paid) > -0.5  # capped at 2 d*, in proportion below it
+    toddler = make("guidewalk/Infant-v0", rewards={"width": 0.5})  # d* = 0.15 m
+    toddler.reset(seed=0)
+    assert toddler.step(still(toddler))[1] == 0.0
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_progress_adds_up_to_the_final_distance(env_id):
     env = make(env_id, rewards={"distance": 1.0, "progress": 1.0}, episode_duration=2.0)

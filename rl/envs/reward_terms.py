@@ -27,6 +27,9 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | +1; 0 on every other step                                                        |
 | `single`   | +1 on a step that ends with exactly one foot on the ground, else 0 (always 0 on  |
 |            | the compass, whose pinned feet have no contacts)                                 |
+| `width`    | -min(1, max(0, d - d*) / d*) of the lateral distance d between the two feet (m)  |
+|            | against the widest base of support d*: 0 within it, -1 from 2 d* (constant in   |
+|            | the plane, where the feet keep the hips' lateral offset)                         |
 
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
@@ -71,6 +74,11 @@ once. Neither foot down (a hop or a run) earns nothing, as both down does. Measu
 5 seeds it lengthened the median step (0.27 -> 0.35 leg lengths) and cost success (95 % -> 80 %),
 so the infant's profile leaves it out.
 
+`width` is against the straddle. Every 3D infant policy that learnt to stand did so on feet
+0.42-0.46 m apart (the median step width of 20 starts, README "The infant in 3D"), three times
+a toddler's widest base of support: a split stance is stable, and nothing in the other terms
+costs it. Paid densely, as the posture it is, up to the band's 0.15 m (`target_width`).
+
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
 hundred steps, and cannot predict it at all: how far the foot has come since the start is not
@@ -100,6 +108,7 @@ TERMS: tuple[str, ...] = (
     "step",
     "swing",
     "single",
+    "width",
 )
 HARNACK_WEIGHTS: dict[str, float] = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
 
@@ -141,6 +150,7 @@ class RewardTerms:
         "target_speed",
         "target_step",
         "target_swing",
+        "target_width",
         "weights",
     )
 
@@ -153,12 +163,14 @@ class RewardTerms:
         target_speed: float = 0.5,
         target_step: float = 0.2,
         target_swing: float = 0.2,
+        target_width: float = 0.15,
     ) -> None:
         for label, value in (
             ("dt", dt),
             ("target_speed", target_speed),
             ("target_step", target_step),
             ("target_swing", target_swing),
+            ("target_width", target_width),
         ):
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{label} must be positive and finite, got {value}")
@@ -166,6 +178,7 @@ class RewardTerms:
         self.target_speed = float(target_speed)
         self.target_step = float(target_step)
         self.target_swing = float(target_swing)
+        self.target_width = float(target_width)
         self.weights = check_weights(weights)
         self._orthant = OrthantReward(automaton)
         self.keys = tuple(f"reward_{name}" for name in TERMS)
@@ -228,7 +241,7 @@ class RewardTerms:
         whether this is the episode's last step; the terms go into `info` (one dict per step,
         not a second one to merge; `info["touchdown"]`, `info["stance"]` (the landing leg) and
         `info["swing_time"]` are read for the step and swing terms, `info["single_support"]`
-        for the single term)."""
+        for the single term and `info["foot_width"]` for the width term)."""
         prev = self._prev_action
         jerk = 0.0
         if prev is not None:
@@ -247,6 +260,7 @@ class RewardTerms:
             w_step,
             w_swing,
             w_single,
+            w_width,
         ) = self._w
         r_or = w_or * self._orthant(state)
         r_for = w_for * forward_reward(hip_x, self._prev_hip_x)
@@ -276,6 +290,10 @@ class RewardTerms:
             t_target = self.target_swing
             r_swing = w_swing * (min(info["swing_time"], 2.0 * t_target) / t_target - 1.0)
         r_single = w_single if w_single and info["single_support"] else 0.0
+        r_width = 0.0
+        if w_width:
+            d_target = self.target_width
+            r_width = -w_width * min(1.0, max(0.0, info["foot_width"] - d_target) / d_target)
         self._prev_action = action
         self._prev_hip_x = hip_x
         self._prev_travel = travel
@@ -291,6 +309,7 @@ class RewardTerms:
         info["reward_step"] = r_step
         info["reward_swing"] = r_swing
         info["reward_single"] = r_single
+        info["reward_width"] = r_width
         return (
             r_or
             + r_for
@@ -304,4 +323,5 @@ class RewardTerms:
             + r_step
             + r_swing
             + r_single
+            + r_width
         )

@@ -305,6 +305,7 @@ class WalkerEnv(MujocoEnv):
             "touchdown": touchdown,
             "swing_time": self.gait.swing_updates * self.dt if touchdown else 0.0,
             "single_support": self.gait.contacts[0] != self.gait.contacts[1],
+            "foot_width": abs(self.gait.foot_position(0)[1] - self.gait.foot_position(1)[1]),
             "x_position": hip_x,
             "unstable": False,
         }
