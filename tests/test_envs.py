@@ -387,21 +387,20 @@ def test_the_parent_system_holds_and_leads_the_limp_infant():
     assert not held_fell and held_x > 0.3
 
 
+@pytest.mark.parametrize("env_id", ["guidewalk/Infant-v0", "guidewalk/MIMo-v0"])
 @pytest.mark.parametrize(("saturation", "stands"), [(0.3, False), (0.1, True)])
-def test_the_infants_servos_hold_it_standing_only_when_stiffer_than_gravity(saturation, stands):
+def test_the_infants_servos_hold_it_standing_only_when_stiffer_than_gravity(
+    env_id, saturation, stands
+):
     # ankle flexion kp = 3.78 N m / saturation per side, against m g h of about 46 N m/rad:
-    # 25 N m/rad in all at 0.3 rad lets the rigid body tip over, 76 at 0.1 rad holds it
-    env = gym.make(
-        "guidewalk/Infant-v0",
-        action_mode="position",
-        control_step=0.02,
-        saturation_angle=saturation,
-    )
+    # 25 N m/rad in all at 0.3 rad lets the rigid body tip over, 76 at 0.1 rad holds it; MIMo's
+    # own legs stand and tip alike (the 3D profiles' saturation_angle is 0.1)
+    env = gym.make(env_id, action_mode="position", control_step=0.02, saturation_angle=saturation)
     for seed in range(3):
         env.reset(seed=seed)
         steps, terminated, truncated = 0, False, False
         while not (terminated or truncated):
-            _, _, terminated, truncated, _ = env.step(np.zeros(12))
+            _, _, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape))
             steps += 1
         assert terminated != stands
         assert steps == 500 if stands else steps < 200  # 10 s standing, or down within 4 s
