@@ -183,9 +183,10 @@ def test_width_charges_the_feet_apart_beyond_the_target():
     for _ in range(10):
         _, reward, _, _, info = env.step(env.action_space.sample())
         excess = (info["foot_width"] - 0.05) / 0.05
-        assert reward == pytest.approx(-0.5 * min(1.0, max(0.0, excess)))
+        assert reward == pytest.approx(-0.5 * max(0.0, excess))
         paid.append(reward)
-    assert min(paid) == -0.5 and max(paid) > -0.5  # capped at 2 d*, in proportion below it
+    # in proportion to the excess, beyond 2 d* too, and nothing once the feet come together
+    assert min(paid) < -0.5 and any(-0.5 < r < 0.0 for r in paid) and 0.0 in paid
     toddler = make("guidewalk/Infant-v0", rewards={"width": 0.5})  # d* = 0.15 m
     toddler.reset(seed=0)
     assert toddler.step(still(toddler))[1] == 0.0

@@ -27,9 +27,9 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | +1; 0 on every other step                                                        |
 | `single`   | +1 on a step that ends with exactly one foot on the ground, else 0 (always 0 on  |
 |            | the compass, whose pinned feet have no contacts)                                 |
-| `width`    | -min(1, max(0, d - d*) / d*) of the lateral distance d between the two feet (m)  |
-|            | against the widest base of support d*: 0 within it, -1 from 2 d* (constant in   |
-|            | the plane, where the feet keep the hips' lateral offset)                         |
+| `width`    | -max(0, d - d*) / d* of the lateral distance d between the two feet (m) against  |
+|            | the widest base of support d*: 0 within it, -1 at 2 d* (constant in the plane,   |
+|            | where the feet keep the hips' lateral offset)                                    |
 
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
@@ -77,7 +77,9 @@ so the infant's profile leaves it out.
 `width` is against the straddle. Every 3D infant policy that learnt to stand did so on feet
 0.42-0.46 m apart (the median step width of 20 starts, README "The infant in 3D"), three times
 a toddler's widest base of support: a split stance is stable, and nothing in the other terms
-costs it. Paid densely, as the posture it is, up to the band's 0.15 m (`target_width`).
+costs it. Paid densely, as the posture it is, beyond the band's 0.15 m (`target_width`), and
+not floored: capped at -1 (from 0.30 m), it left a 0.37-m straddle no gradient (one scout,
+README), and the legs bound the width anyway.
 
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
@@ -293,7 +295,7 @@ class RewardTerms:
         r_width = 0.0
         if w_width:
             d_target = self.target_width
-            r_width = -w_width * min(1.0, max(0.0, info["foot_width"] - d_target) / d_target)
+            r_width = -w_width * max(0.0, info["foot_width"] - d_target) / d_target
         self._prev_action = action
         self._prev_hip_x = hip_x
         self._prev_travel = travel
