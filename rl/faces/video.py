@@ -67,7 +67,9 @@ def render_frames(
         for k in samples if count is None else samples[:count]:
             data.qpos[:] = replay.qpos[k]
             mujoco.mj_forward(model, data)
-            camera.lookat[:] = (pelvis[k, 0], pelvis[k, 1] if view == "front" else 0.0, size / 2)
+            # both views follow the pelvis sideways too, so that a 3D walker that drifts
+            # stays the same size in the side view
+            camera.lookat[:] = (pelvis[k, 0], pelvis[k, 1], size / 2)
             renderer.update_scene(data, camera)
             yield renderer.render().copy()
 
