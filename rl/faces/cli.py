@@ -512,7 +512,7 @@ def _train(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _add_learner_options(parser: argparse.ArgumentParser) -> None:
-    """The options of `train` and `experiment` that shape how each run learns."""
+    """The options of `train`, `experiment` and `bench learn` that shape how each run learns."""
     parser.add_argument(
         "--schedule",
         choices=("curriculum", "linear", "exponential", "constant"),
