@@ -1,15 +1,19 @@
 """Seeds trained together (`run_batch`, `train --seeds`): a batch of one is the solo run, bit for
 bit; each seed of a batch is its solo run; a batch resumes exactly; seed lists."""
 
+import contextlib
 import csv
+import io
 import json
 
+import numpy as np
 import pytest
 import torch
 
 import guidewalk
 from rl.learning.config import TrainConfig
 from rl.learning.ddpg import DDPGConfig
+from rl.learning.evaluation import evaluate_run
 from rl.learning.run_dir import RunDir, RunExistsError
 from rl.learning.trainer import SeedListError, parse_seeds, train, train_seeds
 
@@ -103,12 +107,49 @@ def test_train_refuses_a_bad_seed_list_in_one_line(seeds, tmp_path, capsys):
     assert code == 2 and "seeds" in err and len(err.strip().splitlines()) == 1
 
 
-def test_train_command_writes_one_folder_per_seed(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def trained_seeds(tmp_path_factory):
+    """`train --seeds 0,2` on tiny budgets: the folder and the command's JSON."""
+    out = tmp_path_factory.mktemp("seeds")
     argv = ["train", "--seeds", "0,2", "--steps", "300", "--eval-every", "300", "--net", "16,16"]
-    assert guidewalk.main([*argv, "--out", str(tmp_path), "--no-progress", "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):
+        assert guidewalk.main([*argv, "--out", str(out), "--no-progress", "--json"]) == 0
+    return out, json.loads(stdout.getvalue())
+
+
+def test_train_command_writes_one_folder_per_seed(trained_seeds):
+    out, result = trained_seeds
     assert [run["seed"] for run in result["runs"]] == [0, 2]
     for seed in (0, 2):
-        folder = RunDir.seed_folder(tmp_path, seed)
+        folder = RunDir.seed_folder(out, seed)
         assert json.loads((folder / RunDir.CONFIG).read_text())["seed"] == seed
         assert (folder / RunDir.POLICY).exists() and len(rows(folder)) == 1
+
+
+def test_evaluate_describes_every_seed_of_a_folder(trained_seeds, capsys):
+    out, _ = trained_seeds
+    assert guidewalk.main(["evaluate", str(out), "--episodes", "2", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert list(result["seeds"]) == ["0", "2"]
+    solo = [evaluate_run(RunDir.seed_folder(out, s), episodes=2) for s in (0, 2)]
+    for seed, run in zip(("0", "2"), solo, strict=True):
+        assert result["seeds"][seed]["distance"] == run["distance"]
+        episodes = result["seeds"][seed]["per_episode"]
+        assert [e["distance"] for e in episodes] == [e["distance"] for e in run["per_episode"]]
+    distance = result["across_seeds"]["distance"]
+    assert distance["median"] == pytest.approx(np.median([run["distance"] for run in solo]))
+    assert distance["n"] == 2 and distance["q25"] <= distance["median"] <= distance["q75"]
+    assert result["in_band"] == sum(run["in_band"] for run in solo)
+    failing = [name for run in solo for name in run["failed"]]
+    assert result["failed"] == {name: failing.count(name) for name in set(failing)}
+    assert guidewalk.main(["evaluate", str(out), "--episodes", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "2 seeds" in text and f"in the gait band: {result['in_band']} of 2 seeds" in text
+
+
+def test_evaluate_refuses_a_folder_without_runs_in_one_line(tmp_path, capsys):
+    (tmp_path / "seed0").mkdir()  # no run in it
+    assert guidewalk.main(["evaluate", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "holds neither a run nor" in err and len(err.strip().splitlines()) == 1

@@ -12,12 +12,11 @@ from rl.learning.experiment import (
     MODELS,
     TABLE_METRICS,
     best_so_far,
-    describe,
-    mann_whitney,
     run_experiment,
     summarise_experiment,
     walking_record,
 )
+from rl.learning.seed_stats import describe, mann_whitney
 from rl.learning.trainer import TrainConfig
 
 BASE = TrainConfig(

@@ -133,9 +133,13 @@ def register(
         "cadence, step length (also over leg length), Froude number, double support, "
         "symmetry indices, step-period CV, cost of transport and success (10 s without a fall "
         "and at least 1 m), with the verdict of the robot's gait band naming the criteria "
-        "that fail.",
+        "that fail. Given the folder of `train --seeds`, every seed's run from the same "
+        "starts: a row of medians per seed, then the median, interquartile range and "
+        "bootstrap 95 %% interval over the seeds, and how many seeds fail each criterion.",
     )
-    evaluate.add_argument("run_dir", type=Path, help="a training run's folder")
+    evaluate.add_argument(
+        "run_dir", type=Path, help="a training run's folder, or a folder of seed<S>/ runs"
+    )
     evaluate.add_argument("--episodes", type=int, default=20, help="perturbed starts")
     evaluate.add_argument("--seed", type=int, default=0, help="seed of the first start")
     evaluate.add_argument(
@@ -513,9 +517,11 @@ def _train(args: argparse.Namespace) -> dict[str, Any]:
 
 def _add_learner_options(parser: argparse.ArgumentParser) -> None:
     """The options of `train`, `experiment` and `bench learn` that shape how each run learns."""
+    from controllers.schedules import SCHEDULES
+
     parser.add_argument(
         "--schedule",
-        choices=("curriculum", "linear", "exponential", "constant"),
+        choices=tuple(SCHEDULES),
         help="how the parent's help is withdrawn (default: the robot's profile, rl.profiles; "
         "the learner-centred curriculum in most)",
     )
@@ -665,10 +671,16 @@ def _add_best(parser: argparse.ArgumentParser) -> None:
 
 
 def _evaluate(args: argparse.Namespace) -> dict[str, Any]:
-    from rl.learning.evaluation import evaluate_run
+    import sys
 
-    return evaluate_run(
-        args.run_dir, episodes=args.episodes, seed=args.seed, best=args.best, push=args.push
+    from rl.learning.evaluation import evaluate_run, evaluate_seeds
+    from rl.learning.run_dir import RunDir
+
+    options = {"episodes": args.episodes, "seed": args.seed, "best": args.best, "push": args.push}
+    if (args.run_dir / RunDir.CONFIG).exists():
+        return evaluate_run(args.run_dir, **options)
+    return evaluate_seeds(
+        args.run_dir, **options, progress=lambda message: print(message, file=sys.stderr)
     )
 
 
@@ -692,16 +704,21 @@ _3D_COLUMNS = (
 )
 
 
-def _render_evaluation(result: dict[str, Any]) -> str:
-    """Every episode as a row, then the medians and the gait band's verdict; the lateral
-    figures for a robot whose band judges them (3D)."""
+def _evaluation_columns(robot: str) -> tuple[tuple[str, str, str], ...]:
+    """The episode columns, with the lateral figures for a robot whose band judges them (3D)."""
     from rl.profiles import profile
 
+    band = profile(robot).gait_band
+    return _EPISODE_COLUMNS + (_3D_COLUMNS if band and band.step_width is not None else ())
+
+
+def _render_evaluation(result: dict[str, Any]) -> str:
+    """Every episode as a row, then the medians and the gait band's verdict; for a folder of
+    seeds, `_render_seed_evaluation`."""
+    if "seeds" in result:
+        return _render_seed_evaluation(result)
     episodes = result["per_episode"]
-    columns = _EPISODE_COLUMNS
-    band = profile(result["robot"]).gait_band
-    if band is not None and band.step_width is not None:
-        columns += _3D_COLUMNS
+    columns = _evaluation_columns(result["robot"])
     header = ["#", *(label for _, label, _ in columns)]
     rows = [header]
     for k, episode in enumerate(episodes):
@@ -719,6 +736,40 @@ def _render_evaluation(result: dict[str, Any]) -> str:
     if "in_band" in result:
         verdict = "in the gait band" if result["in_band"] else "outside the gait band: fails "
         lines.append(verdict + ", ".join(result["failed"]))
+    return "\n".join(lines)
+
+
+def _render_seed_evaluation(result: dict[str, Any]) -> str:
+    """A row of medians per seed, then their median, interquartile range and bootstrap
+    interval, and the band's verdict counted over the seeds."""
+    columns = (
+        ("success_rate", "success", "{:.0%}"),
+        ("falls", "falls", "{:.0f}"),
+        *(c for c in _evaluation_columns(result["robot"]) if c[0] != "fell"),
+    )
+    across = result["across_seeds"]
+    rows = [["seed", *(label for _, label, _ in columns), "band"]]
+    for seed, run in result["seeds"].items():
+        verdict = "in" if run.get("in_band") else f"fails {len(run.get('failed', ()))}"
+        rows.append([seed, *(f.format(run[key]) for key, _, f in columns), verdict])
+    for name, keys in (
+        ("median", ("median",)),
+        ("IQR", ("q25", "q75")),
+        ("95% CI", ("ci_low", "ci_high")),
+    ):
+        cells = ("-".join(f.format(across[key][k]) for k in keys) for key, _, f in columns)
+        rows.append([name, *cells, ""])
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    seeds = len(result["seeds"])
+    lines = [
+        f"{result['run']}: {seeds} seeds ({result['policy']}), {result['episodes']} perturbed "
+        "starts each" + (f", push {result['push']:g} N s" if result["push"] else ""),
+        *("  ".join(c.rjust(w) for c, w in zip(row, widths, strict=True)) for row in rows),
+        f"in the gait band: {result['in_band']} of {seeds} seeds",
+    ]
+    if result["failed"]:
+        counts = ", ".join(f"{name} {n}" for name, n in result["failed"].items())
+        lines.append(f"seeds failing each criterion: {counts}")
     return "\n".join(lines)
 
 

@@ -25,6 +25,8 @@ actuators. Per episode that gives (`gait_figures`):
 
 `summarise` gives their medians over the episodes and, with a robot's gait band
 (`rl.profiles.GaitBand`), the verdict: which criteria the median episode fails.
+`evaluate_seeds` does so for each seed of a batch and describes the seeds' medians as a
+distribution (`rl.learning.seed_stats.describe`), since one seed's result is not a claim.
 """
 
 from __future__ import annotations
@@ -42,7 +44,9 @@ from controllers.assistance import Push
 from controllers.parent import body_properties
 from rl.learning.config import TrainConfig, env_description, make_env
 from rl.learning.run_dir import RunDir
+from rl.learning.seed_stats import describe
 from rl.profiles import GaitBand
+from toolbox.errors import GuidewalkError
 from toolbox.gait_metrics import Touchdown, cost_of_transport, step_metrics
 
 __all__ = [
@@ -51,6 +55,7 @@ __all__ = [
     "band_verdict",
     "evaluate_policy",
     "evaluate_run",
+    "evaluate_seeds",
     "gait_figures",
     "rollout",
     "selection_rank",
@@ -323,6 +328,50 @@ def evaluate_run(
         "policy": RunDir(out).policy_path(best).name,
         "push": push,
         **summarise(rollouts, mass, config.profile().gait_band, duration),
+    }
+
+
+SEED_FIGURES = ("success_rate", "falls", *MEDIANS)
+"""The figures of each seed's evaluation that `evaluate_seeds` describes over the seeds."""
+
+
+def evaluate_seeds(
+    out: str | Path,
+    episodes: int = 20,
+    seed: int = 0,
+    best: bool = False,
+    push: float = 0.0,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """`evaluate_run` of every seed's run in `out` (a folder of `guidewalk train --seeds`),
+    from the same starts, and each figure of `SEED_FIGURES` over the seeds: median,
+    interquartile range and bootstrap interval. `in_band` counts the seeds in the gait band and
+    `failed` how many seeds fail each criterion."""
+    runs = RunDir.seed_runs(out)
+    if not runs:
+        raise GuidewalkError(f"{out} holds neither a run nor seed<S>/ folders of runs")
+    results = {}
+    for k, (s, run) in enumerate(runs.items()):
+        if progress is not None:
+            progress(f"seed {s} ({k + 1} of {len(runs)})")
+        results[s] = evaluate_run(run.path, episodes, seed, best, push)
+    first = next(iter(results.values()))
+    failed: dict[str, int] = {}
+    for result in results.values():
+        for name in result.get("failed", ()):
+            failed[name] = failed.get(name, 0) + 1
+    return {
+        "run": str(out),
+        "robot": first["robot"],
+        "policy": first["policy"],
+        "episodes": episodes,
+        "push": push,
+        "seeds": {str(s): result for s, result in results.items()},
+        "across_seeds": {
+            key: describe([result[key] for result in results.values()]) for key in SEED_FIGURES
+        },
+        "in_band": sum(bool(result.get("in_band")) for result in results.values()),
+        "failed": dict(sorted(failed.items(), key=lambda item: -item[1])),
     }
 
 

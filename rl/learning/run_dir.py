@@ -133,6 +133,17 @@ class RunDir:
         """The run folder of `seed` among runs of several seeds in `out`."""
         return Path(out) / f"seed{seed}"
 
+    @classmethod
+    def seed_runs(cls, out: str | Path) -> dict[int, RunDir]:
+        """The runs of `seed_folder`s in `out`, by seed in ascending order."""
+        seeds = (
+            int(folder.name.removeprefix("seed"))
+            for folder in Path(out).glob("seed*")
+            if folder.name.removeprefix("seed").isdigit()
+        )
+        runs = {seed: cls(cls.seed_folder(out, seed)) for seed in sorted(seeds)}
+        return {seed: run for seed, run in runs.items() if (run / cls.CONFIG).exists()}
+
     def clear(self) -> None:
         for name in self.FILES:
             (self.path / name).unlink(missing_ok=True)
