@@ -13,7 +13,13 @@ import rl  # noqa: F401
 from controllers.assistance import BodyState, Push
 from rl.envs.gait_phase import GaitPhase
 from rl.envs.reward_terms import RewardTerms
-from rl.learning.evaluation import Rollout, band_verdict, evaluate_policy, summarise
+from rl.learning.evaluation import (
+    Rollout,
+    band_verdict,
+    evaluate_policy,
+    gait_figures,
+    summarise,
+)
 from rl.profiles import PROFILES, GaitBand
 from toolbox.gait_metrics import Touchdown
 
@@ -99,6 +105,19 @@ def test_a_rollout_measures_heading_and_uprightness():
     env.unwrapped.model.opt.gravity[:] = (0.0, 0.0, -9.81)
     (fall,) = evaluate_policy(env, lambda obs: np.zeros(12), 1)
     assert fall.fell and 0.0 < fall.upright < 1.0  # the limp infant topples
+
+
+def test_a_rollout_accounts_for_its_return_term_by_term():
+    weights = {"alive": 0.1, "fall": 10.0, "speed": 0.05}
+    env = gym.make("guidewalk/Infant-v0", reset_noise_scale=0.0, rewards=weights)
+    (fall,) = evaluate_policy(env, lambda obs: np.zeros(12), 1)  # the limp infant topples
+    assert fall.fell and set(fall.reward_terms) == set(weights)
+    assert sum(fall.reward_terms.values()) == pytest.approx(fall.episode_return, abs=1e-9)
+    assert fall.reward_terms["fall"] == -10.0
+    steps = round(fall.duration / env.unwrapped.dt)
+    assert fall.reward_terms["alive"] == pytest.approx(0.1 * (steps - 1))  # not on the fall
+    rates = gait_figures(fall, mass=10.9, leg_length=0.329)["reward_rates"]
+    assert rates["fall"] == pytest.approx(-10.0 / fall.duration)
 
 
 def test_a_band_needs_a_leg_length():

@@ -733,6 +733,9 @@ def _render_evaluation(result: dict[str, Any]) -> str:
         f"{result['success_rate']:.0%}; Froude {result['froude']:.3f}; step-period CV "
         f"{result['step_period_cv']:.2f}",
     ]
+    if result["reward_rates"]:
+        rates = ", ".join(f"{name} {rate:+.2f}" for name, rate in result["reward_rates"].items())
+        lines.append(f"reward per second (median): {rates}")
     if "in_band" in result:
         verdict = "in the gait band" if result["in_band"] else "outside the gait band: fails "
         lines.append(verdict + ", ".join(result["failed"]))

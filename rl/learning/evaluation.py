@@ -22,6 +22,7 @@ actuators. Per episode that gives (`gait_figures`):
 |                      | to it) within UPRIGHT_TILT of the vertical       |                        |
 | `cost_of_transport`  | actuator work / (m g d)                          | Tucker 1975            |
 | `success`            | 10 s without a fall, at least the band's distance|                        |
+| `reward_rates`       | each weighted reward term's pay per second       |                        |
 
 `summarise` gives their medians over the episodes and, with a robot's gait band
 (`rl.profiles.GaitBand`), the verdict: which criteria the median episode fails.
@@ -92,6 +93,9 @@ class Rollout:
     """abs of the pelvis's yaw change over the episode, unwrapped (rad)."""
     upright: float = 0.0
     """Share of control steps that ended with the pelvis tilted less than UPRIGHT_TILT."""
+    reward_terms: dict[str, float] = field(default_factory=dict)
+    """Each weighted term's contribution to the return (`rl.envs.reward_terms`): what the
+    learner was paid for, which the gait figures alone do not show."""
 
     @property
     def mean_speed(self) -> float:
@@ -108,9 +112,12 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     steps = both = upright = 0
     yaw, turned = _yaw(base.body_state().rotation), 0.0
     cos_upright = math.cos(UPRIGHT_TILT)
+    terms = {name: 0.0 for name, weight in base.reward_weights.items() if weight}
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         result.episode_return += float(reward)
+        for name in terms:
+            terms[name] += info[f"reward_{name}"]
         data = base.data
         result.work += float(np.abs(data.actuator_force * data.actuator_velocity).sum()) * base.dt
         steps += 1
@@ -135,6 +142,7 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     result.double_support = both / steps
     result.heading_drift = abs(turned)
     result.upright = upright / steps
+    result.reward_terms = terms
     return result
 
 
@@ -204,6 +212,10 @@ def gait_figures(
         "cost_of_transport": cost_of_transport(result.work, mass, result.distance, gravity),
         "return": result.episode_return,
         "success": bool(not result.fell and lasted and result.distance >= min_distance),
+        "reward_rates": {
+            name: total / result.duration if result.duration else 0.0
+            for name, total in result.reward_terms.items()
+        },
     }
 
 
@@ -250,6 +262,10 @@ def summarise(
         finite = values[np.isfinite(values)]
         summary[key] = float(np.median(finite)) if finite.size else math.nan
     summary["distance_10s"] = summary["distance"]  # the learning curve's name
+    summary["reward_rates"] = {
+        name: float(np.median([e["reward_rates"][name] for e in episodes]))
+        for name in (episodes[0]["reward_rates"] if episodes else ())
+    }
     if band is not None:
         summary.update(band_verdict(summary, band))
     summary["per_episode"] = episodes
