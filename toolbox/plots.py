@@ -12,10 +12,19 @@ from toolbox.compass import CompassWalker
 from toolbox.hybrid import simulate_step
 from toolbox.limit_cycle import LimitCycle
 
-__all__ = ["ORTHANT_COLOURS", "plot_limit_cycle", "plot_orthant_timeline", "plot_phase_portrait"]
+__all__ = [
+    "FOOT_COLOURS",
+    "ORTHANT_COLOURS",
+    "plot_footfalls",
+    "plot_limit_cycle",
+    "plot_orthant_timeline",
+    "plot_phase_portrait",
+]
 
 ORTHANT_COLOURS = {"O1": "#1b9e77", "O2": "#d95f02", "O3": "#7570b3", "O4": "#e7298a"}
 OUTSIDE_COLOUR = "#7f7f7f"
+FOOT_COLOURS = ("#1f77b4", "#d62728")
+"""Left and right foot."""
 
 
 def plot_phase_portrait(states: np.ndarray, title: str = "", fig: Figure | None = None) -> Figure:
@@ -63,6 +72,37 @@ def plot_orthant_timeline(
         ax.scatter(times[mask], level[mask], s=6, color=ORTHANT_COLOURS.get(name, OUTSIDE_COLOUR))
     ax.set_yticks(range(len(rows)), rows)
     ax.set(xlabel="time [s]", ylabel="orthant", title=title)
+    return fig
+
+
+def plot_footfalls(
+    times: np.ndarray,
+    contacts: np.ndarray,
+    feet_x: np.ndarray,
+    title: str = "",
+    fig: Figure | None = None,
+) -> Figure:
+    """A footfall diagram: above, a bar for each foot wherever it is on the ground (a walk shows
+    bars alternating with short overlaps, a shuffle both bars nearly unbroken); below, how far
+    each foot is ahead of the pelvis, where the feet of a walk cross every step and those of a
+    shuffle or a step-to gait keep their order. `contacts` (T, 2) and `feet_x` (T, 2) are left,
+    right."""
+    fig = fig or Figure(figsize=(9, 4.2), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(1, 2))
+    dt = float(np.median(np.diff(times))) if len(times) > 1 else 1.0
+    for leg, (name, colour) in enumerate(zip(("left", "right"), FOOT_COLOURS, strict=True)):
+        down = np.asarray(contacts[:, leg], dtype=bool)
+        edges = np.flatnonzero(np.diff(np.concatenate(([False], down, [False])).astype(int)))
+        spans = [(times[a], (b - a) * dt) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+        top.broken_barh(spans, (1 - leg - 0.35, 0.7), color=colour)
+        bottom.plot(times, feet_x[:, leg], color=colour, lw=1.2, label=name)
+    both = np.asarray(contacts, dtype=bool).all(axis=1).mean()
+    top.set_yticks((1, 0), ("left", "right"))
+    top.set_ylim(-0.6, 1.6)
+    top.set_title(f"{title}{' - ' if title else ''}both feet down {both:.0%} of the time")
+    bottom.axhline(0.0, color="0.6", lw=0.6)
+    bottom.set(xlabel="time [s]", ylabel="foot ahead of pelvis [m]")
+    bottom.legend(loc="upper left", fontsize=8)
     return fig
 
 

@@ -1,5 +1,6 @@
 """The figures of one training run, as PNG files: its learning curve, its assistance schedule,
-and the orthant timeline and phase portrait of an unassisted rollout of its final policy.
+and the orthant timeline, phase portrait and (robots with feet) footfall diagram of an
+unassisted rollout of its final policy.
 
 They are what one looks at to see whether the parent's help was withdrawn too early (the curve
 drops as the schedule falls) and what gait the policy learned (the orthants it cycles through).
@@ -16,7 +17,7 @@ from matplotlib.figure import Figure
 
 from rl.faces.replay import Replay, run_replay
 from rl.learning.experiment import plot_learning_curves, read_curve
-from toolbox.plots import plot_orthant_timeline, plot_phase_portrait
+from toolbox.plots import plot_footfalls, plot_orthant_timeline, plot_phase_portrait
 
 __all__ = ["plot_assistance_schedule", "read_schedule", "write_run_figures"]
 
@@ -87,4 +88,10 @@ def write_run_figures(
     figures["phase_portrait"] = _save(
         plot_phase_portrait(replay.states, title=title), out / "phase_portrait.png"
     )
+    if replay.contacts is not None and replay.contacts.any():  # the compass's feet are pinned
+        feet_ahead = replay.feet[:, :, 0] - replay.body_positions(replay.pelvis)[:, None, 0]
+        figures["footfalls"] = _save(
+            plot_footfalls(replay.times, replay.contacts, feet_ahead, title=title),
+            out / "footfalls.png",
+        )
     return {name: str(path) for name, path in figures.items()}

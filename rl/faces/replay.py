@@ -42,6 +42,11 @@ class Replay:
     forces: np.ndarray | None = None
     """World force of the parent system on `force_body`, (T, 3); None when unassisted."""
     force_body: str | None = None
+    contacts: np.ndarray | None = None
+    """Whether each foot (left, right) touches the ground, (T, 2); None for a trajectory."""
+    feet: np.ndarray | None = None
+    """World positions of the feet's gait points (left, right), (T, 2, 3); None for a
+    trajectory."""
 
     @property
     def times(self) -> np.ndarray:
@@ -83,15 +88,20 @@ def record_rollout(
     ids = _body_ids(model, description)
     assisted = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base.assisted_body)
     obs, info = env.reset(seed=seed)
+    gait = base.gait
     samples = [_poses(data, ids)]
     states = [[info[k] for k in ("theta1", "theta2", "dtheta1", "dtheta2")]]
     forces = [np.zeros(3)]
+    contacts = [gait.contacts]
+    feet = [(gait.foot_position(0), gait.foot_position(1))]
     done = False
     while not done:
         obs, _, terminated, truncated, info = env.step(policy(obs))
         samples.append(_poses(data, ids))
         states.append([info[k] for k in ("theta1", "theta2", "dtheta1", "dtheta2")])
         forces.append(data.xfrc_applied[assisted, :3].copy())
+        contacts.append(gait.contacts)
+        feet.append((gait.foot_position(0), gait.foot_position(1)))
         done = terminated or truncated
     qpos, positions, quaternions = (np.array(column) for column in zip(*samples, strict=True))
     helped = base.assistance is not None
@@ -105,6 +115,8 @@ def record_rollout(
         states=np.array(states),
         forces=np.array(forces) if helped else None,
         force_body=base.assisted_body if helped else None,
+        contacts=np.array(contacts, dtype=bool),
+        feet=np.array(feet),
     )
 
 
