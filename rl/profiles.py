@@ -55,6 +55,11 @@ class GaitBand:
     """Largest step-length and step-time symmetry index (and, with `step_width`, lateral)."""
     step_width: tuple[float, float] | None = None
     """Lateral distance between consecutive landings (m), in 3D."""
+    phase: tuple[float, float] | None = None
+    """When the right foot lands in the left foot's stride, as a share of it
+    (`toolbox.gait_metrics.interlimb_phase`): about 0.5 in a walk, 0 in a two-footed hop."""
+    max_flight: float | None = None
+    """Largest share of time with neither foot on the ground: a walk has none."""
     max_heading_drift: float | None = None
     """Largest change of the pelvis's heading over an episode (rad), in 3D."""
     min_upright: float | None = None
@@ -159,10 +164,16 @@ _TODDLER = GaitBand(
     cadence=(1.5, 3.5),
     step_length=(0.3, 0.8),
     max_symmetry=0.15,
+    # The feet take turns: the evaluation's heel strikes alternate legs in a two-footed hop too,
+    # and most infant policies that passed the other criteria hopped (README, "Hops").
+    phase=(0.35, 0.65),
+    max_flight=0.1,
     min_success=0.9,
     sources="Badaly & Adolph 2008 (first steps about 12 cm growing to 25 cm within months, at "
     "0.25-0.8 m/s); Dusing & Thorpe 2007 (0.82 +- 0.25 m/s at the youngest ages, step length "
-    "about half the leg length); symmetry within 0.15 as in adults' clinical norms",
+    "about half the leg length); symmetry within 0.15 as in adults' clinical norms; Clark, "
+    "Whitall & Phillips 1988 (infants' feet alternate at about half a stride's phase from their "
+    "first weeks of walking, and a walk has no flight phase)",
 )
 _TODDLER_3D = replace(
     _TODDLER,

@@ -2,6 +2,7 @@
 the speed and step reward terms and the position action mode."""
 
 import json
+import math
 
 import gymnasium as gym
 import mujoco
@@ -21,16 +22,27 @@ from rl.learning.evaluation import (
     summarise,
 )
 from rl.profiles import PROFILES, GaitBand
-from toolbox.gait_metrics import Touchdown
+from toolbox.gait_metrics import Touchdown, interlimb_phase
 
 TODDLER = PROFILES["infant-planar"].gait_band
+
+
+def feet(touchdowns: list[Touchdown]) -> tuple[list[float], list[float]]:
+    """Each foot's landing times of a walk whose feet land only at its heel strikes."""
+    return tuple([t.time for t in touchdowns if t.leg == leg] for leg in (0, 1))
 
 
 def walk(step: float, period: float, steps: int = 20, fell: bool = False) -> Rollout:
     """A rollout of `steps` alternating landings `step` m apart every `period` s."""
     touchdowns = [Touchdown(k * period, k % 2, k * step) for k in range(1, steps + 1)]
     duration = 10.0 if not fell else steps * period
-    return Rollout(distance=steps * step, duration=duration, fell=fell, touchdowns=touchdowns)
+    return Rollout(
+        distance=steps * step,
+        duration=duration,
+        fell=fell,
+        touchdowns=touchdowns,
+        landings=feet(touchdowns),
+    )
 
 
 def test_a_toddlers_walk_is_in_the_band():
@@ -55,12 +67,33 @@ def test_falls_count_against_the_success_rate():
     assert result["success_rate"] == pytest.approx(0.85) and result["failed"] == ["success"]
 
 
+def test_a_two_footed_hop_fails_the_phase_and_the_flight():
+    # the infant-planar policy that passed every other criterion: its heel strikes alternate
+    # legs at every hop, 0.18 m apart every 0.4 s as a walk's, but both feet land together and
+    # are off the ground a third of the time
+    hop = walk(0.18, 0.4, 25)
+    times = [t.time for t in hop.touchdowns]
+    hop.landings, hop.flight = (times, times), 0.33
+    result = summarise([hop] * 20, mass=10.9, band=TODDLER, full_duration=10.0)
+    assert result["symmetry_index_length"] == pytest.approx(0.0, abs=1e-12)
+    assert result["interlimb_phase"] == 0.0
+    assert result["failed"] == ["phase", "flight"]
+
+
+def test_the_interlimb_phase_is_when_the_right_foot_lands_in_the_left_stride():
+    left = [0.0, 1.0, 2.0, 3.0]
+    assert interlimb_phase(left, [0.5, 1.5, 2.5]) == pytest.approx(0.5)
+    assert interlimb_phase(left, [0.3, 1.3, 2.3]) == pytest.approx(0.3)
+    assert interlimb_phase(left, [0.0, 1.0, 2.0]) == 0.0  # together
+    assert math.isnan(interlimb_phase(left, [])) and math.isnan(interlimb_phase([0.0], [0.5]))
+
+
 def test_a_limp_fails_the_symmetry_criterion():
     touchdowns, x = [], 0.0
     for k in range(1, 21):  # left lands 26 cm ahead, right 8 cm ahead
         x += 0.26 if k % 2 == 0 else 0.08
         touchdowns.append(Touchdown(0.4 * k, k % 2, x))
-    limp = Rollout(distance=x, duration=10.0, touchdowns=touchdowns)
+    limp = Rollout(distance=x, duration=10.0, touchdowns=touchdowns, landings=feet(touchdowns))
     result = summarise([limp] * 20, mass=10.9, band=TODDLER, full_duration=10.0)
     assert result["symmetry_index_length"] == pytest.approx(2 * 0.18 / 0.34)
     assert result["failed"] == ["length_symmetry"]
@@ -74,7 +107,12 @@ def walk_3d(widths: tuple[float, float], drift: float = 0.05, upright: float = 1
         for k in range(1, 26)
     ]
     return Rollout(
-        distance=4.5, duration=10.0, touchdowns=touchdowns, heading_drift=drift, upright=upright
+        distance=4.5,
+        duration=10.0,
+        touchdowns=touchdowns,
+        landings=feet(touchdowns),
+        heading_drift=drift,
+        upright=upright,
     )
 
 
@@ -118,6 +156,15 @@ def test_a_rollout_accounts_for_its_return_term_by_term():
     assert fall.reward_terms["alive"] == pytest.approx(0.1 * (steps - 1))  # not on the fall
     rates = gait_figures(fall, mass=10.9, leg_length=0.329)["reward_rates"]
     assert rates["fall"] == pytest.approx(-10.0 / fall.duration)
+
+
+def test_a_dropped_infant_lands_on_both_feet_at_once():
+    env = gym.make("guidewalk/InfantPlanar-v0", reset_noise_scale=0.0, action_mode="position")
+    env.unwrapped._stand_qpos[1] += 0.05  # root z: 5 cm above its standing height
+    (drop,) = evaluate_policy(env, lambda obs: np.zeros(6), 1)
+    (left,), (right,) = drop.landings  # once each, together, after about sqrt(2 h / g)
+    assert left == right == pytest.approx(math.sqrt(2 * 0.05 / 9.81), abs=0.03)
+    assert drop.flight == pytest.approx(left / drop.duration, abs=0.005)
 
 
 def test_a_band_needs_a_leg_length():

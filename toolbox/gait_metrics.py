@@ -2,8 +2,9 @@
 
 These are what `guidewalk evaluate` reports next to distance and speed: whether left and right
 steps match (Yu et al.'s symmetry index), how regular the step period is, how wide the base of
-support is and whether the feet land as far out on either side (in 3D), and how much work the
-gait costs per weight and distance (the cost of transport).
+support is and whether the feet land as far out on either side (in 3D), whether the feet take
+turns at all (the interlimb phase), and how much work the gait costs per weight and distance
+(the cost of transport).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Touchdown", "cost_of_transport", "step_metrics", "symmetry_index"]
+__all__ = ["Touchdown", "cost_of_transport", "interlimb_phase", "step_metrics", "symmetry_index"]
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,25 @@ def step_metrics(touchdowns: Sequence[Touchdown]) -> dict[str, float]:
             float(np.std(all_times) / np.mean(all_times)) if len(all_times) >= 2 else float("nan")
         ),
     }
+
+
+def interlimb_phase(left: Sequence[float], right: Sequence[float]) -> float:
+    """Median over the left foot's strides of when the right foot lands within them, as a share
+    of the stride: 0.5 when the feet take turns evenly, 0 (or near 1) when they land together.
+
+    `left` and `right` are each foot's landing times (s), ascending, a landing being the start
+    of a contact, not a heel strike of the gait phase: a two-footed hop alternates the gait
+    phase's stance leg at every hop, so its heel strikes pass for an even walk (symmetric steps
+    at a steady cadence), while its feet land together. The phase of Clark et al. 1988 and of
+    Plotnik et al. 2007's phase coordination index; NaN without a stride holding a right
+    landing."""
+    right_times = np.asarray(right, dtype=float)
+    phases = []
+    for start, end in itertools.pairwise(left):
+        inside = right_times[(right_times >= start) & (right_times < end)]
+        if inside.size:
+            phases.append((inside[0] - start) / (end - start))
+    return float(np.median(phases)) if phases else float("nan")
 
 
 def cost_of_transport(work: float, mass: float, distance: float, gravity: float = 9.81) -> float:

@@ -694,6 +694,8 @@ _EPISODE_COLUMNS = (
     ("symmetry_index_length", "SI len", "{:.2f}"),
     ("symmetry_index_time", "SI time", "{:.2f}"),
     ("double_support", "DS", "{:.2f}"),
+    ("flight", "flight", "{:.2f}"),
+    ("interlimb_phase", "phase", "{:.2f}"),
     ("cost_of_transport", "CoT", "{:.2f}"),
 )
 _3D_COLUMNS = (

@@ -12,6 +12,9 @@ actuators. Per episode that gives (`gait_figures`):
 | `step_length_ratio`  | step length over leg length                      | Dusing & Thorpe 2007   |
 | `froude`             | v^2 / (g L): dynamic similarity of walks         | Alexander 1989         |
 | `double_support`     | share of time with both feet on the ground       | Sutherland et al. 1980 |
+| `flight`             | share of time with neither foot on the ground    |                        |
+| `interlimb_phase`    | when the right foot lands in the left's stride   | Clark et al. 1988      |
+|                      | (0.5: the feet take turns; 0: a two-footed hop)  |                        |
 | `symmetry_index_*`   | 2 abs(L - R) / (L + R) of step length and time,  | Robinson et al. 1987   |
 |                      | and (3D) of the feet's lateral distance from the |                        |
 |                      | pelvis at landing (`_lateral`)                   |                        |
@@ -48,7 +51,7 @@ from rl.learning.run_dir import RunDir
 from rl.learning.seed_stats import describe
 from rl.profiles import GaitBand
 from toolbox.errors import GuidewalkError
-from toolbox.gait_metrics import Touchdown, cost_of_transport, step_metrics
+from toolbox.gait_metrics import Touchdown, cost_of_transport, interlimb_phase, step_metrics
 
 __all__ = [
     "Policy",
@@ -89,6 +92,10 @@ class Rollout:
     touchdowns: list[Touchdown] = field(default_factory=list)
     double_support: float = 0.0
     """Share of control steps that ended with both feet on the ground."""
+    flight: float = 0.0
+    """Share of control steps that ended with neither foot on the ground."""
+    landings: tuple[list[float], list[float]] = field(default_factory=lambda: ([], []))
+    """Each foot's (left, right) landing times (s): the control steps its contact began."""
     heading_drift: float = 0.0
     """abs of the pelvis's yaw change over the episode, unwrapped (rad)."""
     upright: float = 0.0
@@ -109,7 +116,8 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     result = Rollout()
     done = False
     info: dict[str, Any] = {}
-    steps = both = upright = 0
+    steps = both = airborne = upright = 0
+    contacts = base.gait.contacts
     yaw, turned = _yaw(base.body_state().rotation), 0.0
     cos_upright = math.cos(UPRIGHT_TILT)
     terms = {name: 0.0 for name, weight in base.reward_weights.items() if weight}
@@ -121,7 +129,12 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
         data = base.data
         result.work += float(np.abs(data.actuator_force * data.actuator_velocity).sum()) * base.dt
         steps += 1
-        both += all(base.gait.contacts)
+        previous, contacts = contacts, base.gait.contacts
+        both += all(contacts)
+        airborne += not any(contacts)
+        for leg in (0, 1):
+            if contacts[leg] and not previous[leg]:
+                result.landings[leg].append(float(data.time))
         pelvis = base.body_state()
         upright += pelvis.rotation[2, 2] > cos_upright
         new_yaw = _yaw(pelvis.rotation)
@@ -140,6 +153,7 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     result.duration = float(info["episode_time"])
     result.cycle_adherence = float(info["cycle_adherence"])
     result.double_support = both / steps
+    result.flight = airborne / steps
     result.heading_drift = abs(turned)
     result.upright = upright / steps
     result.reward_terms = terms
@@ -201,6 +215,8 @@ def gait_figures(
         "step_length_ratio": step_length / leg,
         "froude": speed * speed / (gravity * leg),
         "double_support": result.double_support,
+        "flight": result.flight,
+        "interlimb_phase": interlimb_phase(*result.landings),
         "symmetry_index_length": metrics["symmetry_index_length"],
         "symmetry_index_time": metrics["symmetry_index_time"],
         "step_period_cv": metrics["step_period_cv"],
@@ -227,6 +243,8 @@ MEDIANS = (
     "step_length_ratio",
     "froude",
     "double_support",
+    "flight",
+    "interlimb_phase",
     "symmetry_index_length",
     "symmetry_index_time",
     "step_period_cv",
@@ -303,6 +321,12 @@ def band_verdict(summary: dict[str, Any], band: GaitBand) -> dict[str, Any]:
         low, high = band.step_width
         if not low <= summary["step_width"] <= high:
             failed.append("step_width")
+    if band.phase is not None:
+        low, high = band.phase
+        if not low <= summary["interlimb_phase"] <= high:
+            failed.append("phase")
+    if band.max_flight is not None and not summary["flight"] <= band.max_flight:
+        failed.append("flight")
     if band.max_symmetry is not None:
         symmetric = ["symmetry_index_length", "symmetry_index_time"]
         if band.step_width is not None:
