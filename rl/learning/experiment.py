@@ -58,6 +58,7 @@ TABLE_METRICS = (
     "speed",
     "cadence",
     "step_length_ratio",
+    "interlimb_phase",
     "falls",
     "cycle_adherence",
     "symmetry_index_length",
