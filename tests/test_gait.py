@@ -325,6 +325,13 @@ def test_a_touchdown_counts_how_long_its_foot_swung():
     assert feel(True, True) and gait.stance == 1 and gait.swing_updates == 7
     assert not feel(False, True) and feel(True, True)  # the left foot chatters: one update off
     assert gait.stance == 0 and gait.swing_updates == 1 and gait.airborne == [0, 0]
+    for _ in range(3):  # a hop: both feet off the ground for 5 updates, and down together
+        assert [feel(False, False) for _ in range(5)] == [False] * 5 and feel(True, True)
+        assert gait.swing_updates == 0
+    assert gait.stance == 1  # each hop swapped the legs
+    assert [feel(False, True) for _ in range(2)] == [False] * 2  # the left foot swings
+    assert [feel(False, False) for _ in range(4)] == [False] * 4  # a flight does not count
+    assert feel(True, True) and gait.swing_updates == 2
 
 
 def test_position_mode_holds_the_standing_posture_with_servos():

@@ -139,10 +139,12 @@ class GaitPhase:
         self.values: list[float] = [0.0] * self._count
         self.touchdowns = 0
         self.airborne = [0, 0]
-        """Per foot, the updates since it last touched the ground (0 while it touches)."""
+        """Per foot, the updates since it last touched the ground that the other foot spent on
+        it (0 while it touches): how long it swung. A flight, both feet off, is no swing, so
+        the feet of a two-footed hop land having swung 0."""
         self.swing_updates = 0
-        """At the last touch-down, the updates its foot had been off the ground (0 if it had
-        not left it: a swap because the stance foot lifted)."""
+        """At the last touch-down, the updates its foot had swung (`airborne`; 0 if it had not
+        left the ground: a swap because the stance foot lifted)."""
 
     def state_dict(self) -> dict[str, Any]:
         return {
@@ -203,7 +205,10 @@ class GaitPhase:
             self.touchdowns += 1
             self.swing_updates = self.airborne[swing]
         air = self.airborne
-        self.airborne = [0 if contacts[0] else air[0] + 1, 0 if contacts[1] else air[1] + 1]
+        self.airborne = [
+            0 if contacts[0] else air[0] + contacts[1],
+            0 if contacts[1] else air[1] + contacts[0],
+        ]
         self.contacts = contacts
         self.state = self._angles()
         return swapped

@@ -154,9 +154,9 @@ class LeggedEnv(WalkerEnv):
 
     ## Info
     Every step: `theta1`, `theta2`, `dtheta1`, `dtheta2`, `stance` (0 left, 1 right),
-    `touchdown`, `swing_time` (at a touchdown, the seconds its foot was off the ground, else
-    0), `single_support` (exactly one foot on the ground), `foot_width` (the feet's lateral
-    distance, m), `x_position` (base), `unstable`,
+    `touchdown`, `swing_time` (at a touchdown, the seconds its foot swung, off the ground
+    while the other foot was on it, else 0), `single_support` (exactly one foot on the
+    ground), `foot_width` (the feet's lateral distance, m), `x_position` (base), `unstable`,
     `reward_*`.
 
     ## Assistance

@@ -22,9 +22,9 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | where p = min(s, s_prev) pays the step s no more than the step before it, and s  |
 |            | is the smaller of the landing foot's jump ahead of the other foot and half its   |
 |            | stride (its travel since it last landed); 0 otherwise                            |
-| `swing`    | at a touchdown, min(t, 2 t*) / t* - 1 of the time t the landing foot was off the |
-|            | ground against the target t*: -1 for a foot that never left it, 0 at t*, at most |
-|            | +1; 0 on every other step                                                        |
+| `swing`    | at a touchdown, min(t, 2 t*) / t* - 1 of the time t the landing foot swung (was  |
+|            | off the ground while the other foot was on it) against the target t*: -1 for a   |
+|            | foot that never left it or hopped, 0 at t*, at most +1; 0 on every other step    |
 | `single`   | +1 on a step that ends with exactly one foot on the ground, else 0 (always 0 on  |
 |            | the compass, whose pinned feet have no contacts)                                 |
 | `width`    | -max(0, d - d*) / d* of the lateral distance d between the two feet (m) against  |
@@ -64,6 +64,10 @@ min(s_k, s_(k-1)), the limp earns 2 * 12^2: the short step sets the pay of both.
 little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds
 in the band, README); a touchdown after a swing shorter than t* costs, in proportion, and one
 after a swing of up to 2 t* earns, as the feet-air-time term of Rudin et al. 2021 (legged_gym).
+A swing is the time the foot was off the ground while the other foot was on it: the time off
+the ground alone paid a two-footed hop as a walk, since both feet of a hop land after a flight
+of the target's length (README, "Hops": 16 of 18 infant policies hopped). Measured against the
+time off the ground, the hop's landings have swung 0 and cost as much as a shuffle's.
 
 `single` is the dense counterpart of `swing`. `swing` pays at the touchdown only, and a learner
 that has found a shuffle does not leave it: 2 of 5 infant seeds with the mirror loss pattered at
