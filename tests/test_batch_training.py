@@ -148,6 +148,17 @@ def test_evaluate_describes_every_seed_of_a_folder(trained_seeds, capsys):
     assert "2 seeds" in text and f"in the gait band: {result['in_band']} of 2 seeds" in text
 
 
+def test_evaluate_best_judges_a_seed_without_a_best_policy_by_its_final_one(trained_seeds, capsys):
+    out, _ = trained_seeds
+    RunDir.seed_folder(out, 2).joinpath(RunDir.BEST_POLICY).unlink(missing_ok=True)
+    assert guidewalk.main(["evaluate", str(out), "--best", "--episodes", "1", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["policy"] == RunDir.BEST_POLICY and list(result["seeds"]) == ["0", "2"]
+    assert result["seeds"]["2"]["policy"] == RunDir.POLICY  # kept, not left out
+    assert guidewalk.main(["evaluate", str(RunDir.seed_folder(out, 2)), "--best"]) == 2
+    assert "kept a best policy" in capsys.readouterr().err
+
+
 def test_evaluate_refuses_a_folder_without_runs_in_one_line(tmp_path, capsys):
     (tmp_path / "seed0").mkdir()  # no run in it
     assert guidewalk.main(["evaluate", str(tmp_path)]) == 2

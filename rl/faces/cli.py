@@ -756,6 +756,8 @@ def _render_seed_evaluation(result: dict[str, Any]) -> str:
     rows = [["seed", *(label for _, label, _ in columns), "band"]]
     for seed, run in result["seeds"].items():
         verdict = "in" if run.get("in_band") else f"fails {len(run.get('failed', ()))}"
+        if run["policy"] != result["policy"]:
+            seed += f" ({run['policy']})"
         rows.append([seed, *(f.format(run[key]) for key, _, f in columns), verdict])
     for name, keys in (
         ("median", ("median",)),

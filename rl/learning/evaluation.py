@@ -386,7 +386,9 @@ def evaluate_seeds(
     """`evaluate_run` of every seed's run in `out` (a folder of `guidewalk train --seeds`),
     from the same starts, and each figure of `SEED_FIGURES` over the seeds: median,
     interquartile range and bootstrap interval. `in_band` counts the seeds in the gait band and
-    `failed` how many seeds fail each criterion."""
+    `failed` how many seeds fail each criterion. With `best`, a seed none of whose evaluations
+    kept a best policy (each fell from every start) is judged by its final one, not left out:
+    leaving out the seeds that never walked would flatter the median."""
     runs = RunDir.seed_runs(out)
     if not runs:
         raise GuidewalkError(f"{out} holds neither a run nor seed<S>/ folders of runs")
@@ -394,7 +396,8 @@ def evaluate_seeds(
     for k, (s, run) in enumerate(runs.items()):
         if progress is not None:
             progress(f"seed {s} ({k + 1} of {len(runs)})")
-        results[s] = evaluate_run(run.path, episodes, seed, best, push)
+        kept = best and run.policy_path(best=True).exists()
+        results[s] = evaluate_run(run.path, episodes, seed, kept, push)
     first = next(iter(results.values()))
     failed: dict[str, int] = {}
     for result in results.values():
@@ -403,7 +406,7 @@ def evaluate_seeds(
     return {
         "run": str(out),
         "robot": first["robot"],
-        "policy": first["policy"],
+        "policy": RunDir(out).policy_path(best).name,
         "episodes": episodes,
         "push": push,
         "seeds": {str(s): result for s, result in results.items()},

@@ -157,6 +157,11 @@ class RunDir:
         configuration."""
         config = TrainConfig.from_dict(self.read_config())
         path = self.policy_path(best)
+        if best and not path.exists() and self.policy_path().exists():
+            raise FileNotFoundError(
+                f"{path} not found: no evaluation of {self.path} kept a best policy (each fell "
+                "from every start); its final policy is there without --best"
+            )
         if not path.exists():
             raise FileNotFoundError(f"{path} not found: is {self.path} a finished guidewalk run?")
         try:
