@@ -199,9 +199,9 @@ _INFANT_PLANAR = RobotProfile(
     # How the infant steps, measured on seed 0 at 250k steps (README, "The infant's gait"):
     # with torques at 100 Hz the feet pattered (15-20 touchdowns/s) or galloped, with the swing
     # term too (12/s); servos at 50 Hz with the swing term and the stride-based step walked
-    # 2.9 steps/s in steps of 0.55 leg lengths. `single` (0.02) beside them, with the mirror
-    # loss, took the median step from 0.27 to 0.35 leg lengths and cost success (95 % -> 80 %
-    # of 20 starts) and the one seed in the band (5 seeds each, README): not a default.
+    # 2.9 steps/s in steps of 0.55 leg lengths. `single` beside them, with the mirror loss,
+    # made 2 of 5 seeds take turns at 0.02 and 3 of 5 at 0.05 (the others hopped), with success
+    # at 80 % of 20 starts (README, "Against the hop"): not a default, the loss's hop is gone.
     gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5},
     env_kwargs={
         "reset_noise_scale": 0.02,
@@ -210,10 +210,12 @@ _INFANT_PLANAR = RobotProfile(
         "reward_targets": {"target_speed": 0.45, "target_step": 0.18, "target_swing": 0.2},
     },
     mirror=True,
-    # Yu, Turk & Liu's weight. Over 5 seeds (p+or, 500k steps) it brought the step-length
-    # symmetry index from a median 0.40 to 0.15 and success from 75 % to 95 % of 20 starts, and
-    # put one seed in the band (README, "The infant's gait").
-    learner={"mirror_loss": 4.0},
+    # No mirror loss on the actor. Yu, Turk & Liu's (weight 4) took the step-length symmetry
+    # index from a median 0.40 to 0.15 over 5 seeds, by hopping: 12 of the 14 policies trained
+    # with it land both feet together (interlimb phase 0), and with the swing counted only while
+    # the other foot is down 5 of 5 still hopped at 165k steps. Without it (5 seeds, 500k
+    # steps, 1c8baba) none hops: phases 0.31-0.40, median 5.31 m, success 80 % of 20 starts,
+    # though with 16 % of the time in flight (README, "Against the hop").
     gait_band=_TODDLER,
     # Every infant round of the README withdrew the help linearly over the first 50k of 500k
     # steps (its commands give it as --schedule linear --withdraw-steps 50000).
@@ -241,6 +243,8 @@ _INFANT_3D = replace(
     # propulsion alone, withdrawn over 600k of 3M steps, gave the first unassisted walker.
     gait_rewards={**_INFANT_PLANAR.gait_rewards, "alive": 0.1},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
+    # The README's 3D rounds had the mirror loss too, and hopped (3 of 3); without it a scout
+    # (3 seeds, 1M steps, stopped at 560k) had no walker yet (README, "Against the hop").
     learner={**_INFANT_PLANAR.learner, "gaussian_sigma": 0.05},
     x0=(0.0, 1.0),
     withdraw=0.2,
