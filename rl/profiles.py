@@ -201,7 +201,8 @@ _INFANT_PLANAR = RobotProfile(
     # term too (12/s); servos at 50 Hz with the swing term and the stride-based step walked
     # 2.9 steps/s in steps of 0.55 leg lengths. `single` beside them, with the mirror loss,
     # made 2 of 5 seeds take turns at 0.02 and 3 of 5 at 0.05 (the others hopped), with success
-    # at 80 % of 20 starts (README, "Against the hop"): not a default, the loss's hop is gone.
+    # at 80 % of 20 starts (README, "Against the hop"): not a default, since without the loss
+    # no seed hops.
     gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5},
     env_kwargs={
         "reset_noise_scale": 0.02,
@@ -243,7 +244,7 @@ _INFANT_3D = replace(
     # propulsion alone, withdrawn over 600k of 3M steps, gave the first unassisted walker.
     gait_rewards={**_INFANT_PLANAR.gait_rewards, "alive": 0.1},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
-    # The README's 3D rounds had the mirror loss too, and hopped (3 of 3); without it a scout
+    # The README's 3D rounds had the mirror loss too, and hopped (4 of 4); without it a scout
     # (3 seeds, 1M steps, stopped at 560k) had no walker yet (README, "Against the hop").
     learner={**_INFANT_PLANAR.learner, "gaussian_sigma": 0.05},
     x0=(0.0, 1.0),

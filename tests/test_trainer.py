@@ -238,10 +238,11 @@ def test_distance_reward_is_paid_as_the_robot_needs():
 
 def test_the_profile_chooses_the_learner_and_the_options_override_it(tmp_path, capsys):
     assert TrainConfig(robot="compass").ddpg == DDPGConfig(hidden=(64, 64))
-    infant = TrainConfig(robot="infant-planar").ddpg
-    assert infant == DDPGConfig(hidden=(64, 64), mirror_loss=4.0)
-    td3 = default_learner("infant-planar", td3=True, hidden=(16, 16))
-    assert td3.twin_critics and td3.mirror_loss == 4.0 and td3.hidden == (16, 16)
+    assert TrainConfig(robot="infant-planar").ddpg == DDPGConfig(hidden=(64, 64))
+    infant = TrainConfig(robot="infant").ddpg
+    assert infant == DDPGConfig(hidden=(64, 64), gaussian_sigma=0.05)
+    td3 = default_learner("infant", td3=True, hidden=(16, 16))
+    assert td3.twin_critics and td3.gaussian_sigma == 0.05 and td3.hidden == (16, 16)
     argv = ["train", "--robot", "infant-planar", "--steps", "100", "--eval-every", "100"]
     argv += ["--mirror-loss", "1", "--out", str(tmp_path), "--no-progress", "--json"]
     assert guidewalk.main(argv) == 0
