@@ -245,7 +245,7 @@ _INFANT_3D = replace(
     gait_rewards={**_INFANT_PLANAR.gait_rewards, "alive": 0.1},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
     # The README's 3D rounds had the mirror loss too, and hopped (4 of 4); without it a scout
-    # (3 seeds, 1M steps, stopped at 560k) had no walker yet (README, "Against the hop").
+    # (3 seeds, 1M steps, help gone at 200k) had no walker (README, "Against the hop").
     learner={**_INFANT_PLANAR.learner, "gaussian_sigma": 0.05},
     x0=(0.0, 1.0),
     withdraw=0.2,
