@@ -65,9 +65,9 @@ little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 o
 in the band, README); a touchdown after a swing shorter than t* costs, in proportion, and one
 after a swing of up to 2 t* earns, as the feet-air-time term of Rudin et al. 2021 (legged_gym).
 A swing is the time the foot was off the ground while the other foot was on it: the time off
-the ground alone paid a two-footed hop as a walk, since both feet of a hop land after a flight
-of the target's length (README, "Hops": 16 of 18 infant policies hopped). Measured against the
-time off the ground, the hop's landings have swung 0 and cost as much as a shuffle's.
+the ground alone counted a two-footed hop's flight as a swing of the landing foot, so a hop
+with long flights earned what a walk's swings earn (README, "Hops": 16 of 18 infant policies
+hopped). Counted this way, a hop's landings have swung 0 and cost as much as a shuffle's.
 
 `single` is the dense counterpart of `swing`. `swing` pays at the touchdown only, and a learner
 that has found a shuffle does not leave it: 2 of 5 infant seeds with the mirror loss pattered at
