@@ -173,6 +173,32 @@ def test_single_support_is_paid_on_the_steps_with_one_foot_down():
     env.close()
 
 
+def test_flight_costs_the_steps_with_neither_foot_down():
+    env = make("guidewalk/InfantPlanar-v0", rewards={"flight": 0.5}, episode_duration=2.0)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    paid, done = {True: set(), False: set()}, False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        airborne = not any(env.unwrapped.gait.contacts)
+        assert info["flight"] == airborne
+        paid[airborne].add(reward)
+        done = terminated or truncated
+    assert paid == {True: {-0.5}, False: {0.0}}
+    env.close()
+
+
+def test_the_pinned_compass_is_never_in_flight():
+    env = make("guidewalk/Compass-v0", rewards={"flight": 1.0})
+    env.reset(seed=0)
+    for _ in range(50):
+        _, _, terminated, _, info = env.step(env.action_space.sample())
+        assert info["flight"] is False and info["reward_flight"] == 0.0
+        if terminated:
+            break
+    env.close()
+
+
 def test_width_charges_the_feet_apart_beyond_the_target():
     targets = {"target_width": 0.05}
     env = make("guidewalk/Infant-v0", rewards={"width": 0.5}, reward_targets=targets)

@@ -194,6 +194,7 @@ class CompassEnv(WalkerEnv):
             raise ValueError(f"reset_noise_scale must be >= 0, got {reset_noise_scale}")
         self.slope = float(slope)
         self.pin_stance_foot = bool(pin_stance_foot)
+        self.feet_touch = not self.pin_stance_foot
         self.start_state = start
         self.reset_noise_scale = float(reset_noise_scale)
         self.fall_height = float(fall_height)

@@ -129,15 +129,15 @@ class LeggedEnv(WalkerEnv):
     ## Rewards
     As the compass's (`rl.envs.reward_terms`): chosen by `rewards={name: weight}` among `or`,
     `for`, `alive`, `fall`, `jerk`, `energy`, `distance`, `progress`, `speed`, `step`,
-    `swing`, `single` and `width`; default Harnack et al.'s weights; `reward_targets` sets the
-    targets of `speed`, `step`, `swing` and `width` (`target_speed`, `target_step`,
-    `target_swing`, `target_width`). `or` reads
-    the gait phase's (theta1, theta2, dtheta1, dtheta2), `for` the base's x, `energy` the sum
-    of absolute normalised torques, `distance` the stance foot's travel at the last step,
+    `swing`, `single`, `flight` and `width`; default Harnack et al.'s weights;
+    `reward_targets` sets the targets of `speed`, `step`, `swing` and `width`
+    (`target_speed`, `target_step`, `target_swing`, `target_width`). `or` reads the gait
+    phase's (theta1, theta2, dtheta1, dtheta2), `for` the base's x, `energy` the sum of
+    absolute normalised torques, `distance` the stance foot's travel at the last step,
     `progress` its travel in each step, `speed` the base's forward speed against a target,
     `step` each step's length against a target, `swing` how long the landing foot was off the
-    ground against a target, `single` the steps with one foot on the ground, `width` the feet's
-    lateral distance beyond a target.
+    ground against a target, `single` the steps with one foot on the ground, `flight` those
+    with neither, `width` the feet's lateral distance beyond a target.
 
     ## Starting State
     The registry's standing configuration (the description's posture, base upright, feet on the
@@ -156,8 +156,8 @@ class LeggedEnv(WalkerEnv):
     Every step: `theta1`, `theta2`, `dtheta1`, `dtheta2`, `stance` (0 left, 1 right),
     `touchdown`, `swing_time` (at a touchdown, the seconds its foot swung, off the ground
     while the other foot was on it, else 0), `single_support` (exactly one foot on the
-    ground), `foot_width` (the feet's lateral distance, m), `x_position` (base), `unstable`,
-    `reward_*`.
+    ground), `flight` (neither foot on it), `foot_width` (the feet's lateral distance, m),
+    `x_position` (base), `unstable`, `reward_*`.
 
     ## Assistance
     `assistance` (or `set_assistance`) takes an `controllers.assistance.Assistance`, whose wrench is

@@ -27,6 +27,8 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | foot that never left it or hopped, 0 at t*, at most +1; 0 on every other step    |
 | `single`   | +1 on a step that ends with exactly one foot on the ground, else 0 (always 0 on  |
 |            | the compass, whose pinned feet have no contacts)                                 |
+| `flight`   | -1 on a step that ends with neither foot on the ground, else 0 (always 0 on the   |
+|            | pinned compass)                                                                  |
 | `width`    | -max(0, d - d*) / d* of the lateral distance d between the two feet (m) against  |
 |            | the widest base of support d*: 0 within it, -1 at 2 d* (constant in the plane,   |
 |            | where the feet keep the hips' lateral offset)                                    |
@@ -78,6 +80,11 @@ once. Neither foot down (a hop or a run) earns nothing, as both down does. Measu
 5 seeds it lengthened the median step (0.27 -> 0.35 leg lengths) and cost success (95 % -> 80 %),
 so the infant's profile leaves it out.
 
+`flight` is against the bounce. A walk always has a foot on the ground; without the mirror
+loss none of 10 infant seeds hopped, but their gaits spent 13-16 % of the time with both feet
+off it (README, "Against the hop"), outside the toddler band's 10 %. `single` pays one foot
+down against two and leaves a flight unpaid, so it does not tell a bounce from a walk.
+
 `width` is against the straddle. Every 3D infant policy that learnt to stand did so on feet
 0.42-0.46 m apart (the median step width of 20 starts, README "The infant in 3D"), three times
 a toddler's widest base of support: a split stance is stable, and nothing in the other terms
@@ -114,6 +121,7 @@ TERMS: tuple[str, ...] = (
     "step",
     "swing",
     "single",
+    "flight",
     "width",
 )
 HARNACK_WEIGHTS: dict[str, float] = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
@@ -247,7 +255,8 @@ class RewardTerms:
         whether this is the episode's last step; the terms go into `info` (one dict per step,
         not a second one to merge; `info["touchdown"]`, `info["stance"]` (the landing leg) and
         `info["swing_time"]` are read for the step and swing terms, `info["single_support"]`
-        for the single term and `info["foot_width"]` for the width term)."""
+        for the single term, `info["flight"]` for the flight term and `info["foot_width"]` for
+        the width term)."""
         prev = self._prev_action
         jerk = 0.0
         if prev is not None:
@@ -266,6 +275,7 @@ class RewardTerms:
             w_step,
             w_swing,
             w_single,
+            w_flight,
             w_width,
         ) = self._w
         r_or = w_or * self._orthant(state)
@@ -296,6 +306,7 @@ class RewardTerms:
             t_target = self.target_swing
             r_swing = w_swing * (min(info["swing_time"], 2.0 * t_target) / t_target - 1.0)
         r_single = w_single if w_single and info["single_support"] else 0.0
+        r_flight = -w_flight if w_flight and info["flight"] else 0.0
         r_width = 0.0
         if w_width:
             d_target = self.target_width
@@ -315,6 +326,7 @@ class RewardTerms:
         info["reward_step"] = r_step
         info["reward_swing"] = r_swing
         info["reward_single"] = r_single
+        info["reward_flight"] = r_flight
         info["reward_width"] = r_width
         return (
             r_or
@@ -329,5 +341,6 @@ class RewardTerms:
             + r_step
             + r_swing
             + r_single
+            + r_flight
             + r_width
         )

@@ -83,6 +83,8 @@ class WalkerEnv(MujocoEnv):
         "render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"],
     }
     assisted_body: str = ""
+    feet_touch: bool = True
+    """Whether the feet's touch sensors feel the ground (not the pinned compass's feet)."""
 
     def __init__(
         self,
@@ -305,6 +307,7 @@ class WalkerEnv(MujocoEnv):
             "touchdown": touchdown,
             "swing_time": self.gait.swing_updates * self.dt if touchdown else 0.0,
             "single_support": self.gait.contacts[0] != self.gait.contacts[1],
+            "flight": self.feet_touch and not any(self.gait.contacts),
             "foot_width": abs(self.gait.foot_position(0)[1] - self.gait.foot_position(1)[1]),
             "x_position": hip_x,
             "unstable": False,
