@@ -10,12 +10,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-from rl.learning.evaluation import Policy
+from rl.learning.evaluation import Policy, rollout
 from robots.description import RobotDescription
 from robots.mjcf import mujoco_model, mujoco_state
 from robots.registry import ROBOTS, get_robot
@@ -87,22 +88,17 @@ def record_rollout(
     model, data = base.model, base.data
     ids = _body_ids(model, description)
     assisted = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base.assisted_body)
-    obs, info = env.reset(seed=seed)
-    gait = base.gait
-    samples = [_poses(data, ids)]
-    states = [[info[k] for k in ("theta1", "theta2", "dtheta1", "dtheta2")]]
-    forces = [np.zeros(3)]
-    contacts = [gait.contacts]
-    feet = [(gait.foot_position(0), gait.foot_position(1))]
-    done = False
-    while not done:
-        obs, _, terminated, truncated, info = env.step(policy(obs))
+    samples, states, forces, contacts, feet = [], [], [], [], []
+
+    def record(info: dict[str, Any]) -> None:
+        gait = base.gait
         samples.append(_poses(data, ids))
         states.append([info[k] for k in ("theta1", "theta2", "dtheta1", "dtheta2")])
         forces.append(data.xfrc_applied[assisted, :3].copy())
         contacts.append(gait.contacts)
         feet.append((gait.foot_position(0), gait.foot_position(1)))
-        done = terminated or truncated
+
+    rollout(env, policy, seed, observe=record)
     qpos, positions, quaternions = (np.array(column) for column in zip(*samples, strict=True))
     helped = base.assistance is not None
     return Replay(

@@ -109,13 +109,22 @@ class Rollout:
         return self.distance / self.duration if self.duration > 0 else 0.0
 
 
-def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
-    """Run one episode of `policy` in `env` (a guidewalk walking environment)."""
+def rollout(
+    env: gym.Env,
+    policy: Policy,
+    seed: int | None = None,
+    observe: Callable[[dict[str, Any]], None] | None = None,
+) -> Rollout:
+    """Run one episode of `policy` in `env` (a guidewalk walking environment). `observe`, if
+    given, is called with the reset's info and then with every step's, the environment in the
+    state that info describes: the one episode loop that a recording (`rl.faces.replay`) shares
+    with the figures."""
     base = env.unwrapped
-    obs, _ = env.reset(seed=seed)
+    obs, info = env.reset(seed=seed)
+    if observe is not None:
+        observe(info)
     result = Rollout()
     done = False
-    info: dict[str, Any] = {}
     steps = both = airborne = upright = 0
     contacts = base.gait.contacts
     yaw, turned = _yaw(base.body_state().rotation), 0.0
@@ -123,6 +132,8 @@ def rollout(env: gym.Env, policy: Policy, seed: int | None = None) -> Rollout:
     terms = {name: 0.0 for name, weight in base.reward_weights.items() if weight}
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
+        if observe is not None:
+            observe(info)
         result.episode_return += float(reward)
         for name in terms:
             terms[name] += info[f"reward_{name}"]
