@@ -158,6 +158,8 @@ _WITHDRAW_WITHIN_BUDGET = {
     "epsilon": 0.25,
     "max_stage_iterations": 1,
 }
+# The measurements quoted below as infant_planar.md and infant_3d.md are the lab logs in
+# docs/experiments/.
 _TODDLER = GaitBand(
     leg_length=0.329,  # MIMo's hip-to-sole height standing (guidewalk analyze robot infant)
     speed=(0.25, 0.9),
@@ -165,7 +167,7 @@ _TODDLER = GaitBand(
     step_length=(0.3, 0.8),
     max_symmetry=0.15,
     # The feet take turns: the evaluation's heel strikes alternate legs in a two-footed hop too,
-    # and most infant policies that passed the other criteria hopped (README, "Hops").
+    # and most infant policies that passed the other criteria hopped (infant_planar.md, "Hops").
     phase=(0.35, 0.65),
     max_flight=0.1,
     min_success=0.9,
@@ -194,16 +196,19 @@ _INFANT_PLANAR = RobotProfile(
     # Measured on the infant (p+or, help withdrawn linearly over the first 50k of
     # 500k steps, buffer emptied then, seeds 0-2): the farthest unassisted
     # evaluations without a fall went 4.83, 7.50 and 14.31 m with "progress",
-    # against 6.70, 2.44 and 2.17 m with "final" (README, "The infant's legs").
+    # against 6.70, 2.44 and 2.17 m with "final" (infant_planar.md, "The infant's legs").
     distance_reward="none",
-    # How the infant steps, measured on seed 0 at 250k steps (README, "The infant's gait"):
-    # with torques at 100 Hz the feet pattered (15-20 touchdowns/s) or galloped, with the swing
-    # term too (12/s); servos at 50 Hz with the swing term and the stride-based step walked
-    # 2.9 steps/s in steps of 0.55 leg lengths. `single` beside them, with the mirror loss,
-    # made 2 of 5 seeds take turns at 0.02 and 3 of 5 at 0.05 (the others hopped), with success
-    # at 80 % of 20 starts (README, "Against the hop"): not a default, since without the loss
-    # no seed hops.
-    gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5},
+    # How the infant steps, measured on seed 0 at 250k steps (infant_planar.md, "The infant's
+    # gait"): with torques at 100 Hz the feet pattered (15-20 touchdowns/s) or galloped, with the
+    # swing term too (12/s); servos at 50 Hz with the swing term and the stride-based step walked
+    # 2.9 steps/s in steps of 0.55 leg lengths. `single` beside them, with the mirror loss, made 2
+    # of 5 seeds take turns at 0.02 and 3 of 5 at 0.05 (the others hopped), with success at 80 % of
+    # 20 starts (infant_planar.md, "Against the hop"): not a default, since without the loss no seed
+    # hops. `flight` at 0.1 (5 seeds, 139d840) took the no-mirror gaits' bounce from a median 16 %
+    # of the time in flight to 9 %, success from 80 % to 85 % and the length symmetry index from
+    # 0.29 to 0.24, and gave the first policy in the whole band (1 of 5), for 4.69 m instead of
+    # 5.31 (infant_planar.md, "Against the bounce").
+    gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5, "flight": 0.1},
     env_kwargs={
         "reset_noise_scale": 0.02,
         "action_mode": "position",
@@ -216,9 +221,9 @@ _INFANT_PLANAR = RobotProfile(
     # with it land both feet together (interlimb phase 0), and with the swing counted only while
     # the other foot is down 5 of 5 still hopped at 165k steps. Without it (5 seeds, 500k
     # steps, 1c8baba) none hops: phases 0.31-0.40, median 5.31 m, success 80 % of 20 starts,
-    # though with 16 % of the time in flight (README, "Against the hop").
+    # though with 16 % of the time in flight (infant_planar.md, "Against the hop").
     gait_band=_TODDLER,
-    # Every infant round of the README withdrew the help linearly over the first 50k of 500k
+    # Every infant round of the logs withdrew the help linearly over the first 50k of 500k
     # steps (its commands give it as --schedule linear --withdraw-steps 50000).
     schedule="linear",
     withdraw=0.1,
@@ -236,7 +241,7 @@ _INFANT_3D = replace(
     env_id="guidewalk/Infant-v0",
     entry_point="rl.envs.legged:InfantEnv",
     gait_band=_TODDLER_3D,
-    # The 3D scouts (seed 0, README "The infant in 3D"): with servos saturating at 0.3 rad the
+    # The 3D scouts (seed 0, infant_3d.md): with servos saturating at 0.3 rad the
     # legs cannot hold the body (ankle stiffness 12.6 N m/rad against m g h ~ 46); at 0.1 rad
     # zero action stands. Exploration noise of 0.1 felled it within a second, 0.05 did not;
     # `alive` pays standing while it learns to. The balance help taught it to lean on the
@@ -244,8 +249,8 @@ _INFANT_3D = replace(
     # propulsion alone, withdrawn over 600k of 3M steps, gave the first unassisted walker.
     gait_rewards={**_INFANT_PLANAR.gait_rewards, "alive": 0.1},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
-    # The README's 3D rounds had the mirror loss too, and hopped (4 of 4); without it a scout
-    # (3 seeds, 1M steps, help gone at 200k) had no walker (README, "Against the hop").
+    # The 3D rounds of infant_3d.md had the mirror loss too, and hopped (4 of 4); without it a scout
+    # (3 seeds, 1M steps, help gone at 200k) had no walker (infant_planar.md, "Against the hop").
     learner={**_INFANT_PLANAR.learner, "gaussian_sigma": 0.05},
     x0=(0.0, 1.0),
     withdraw=0.2,

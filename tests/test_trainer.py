@@ -187,7 +187,8 @@ def test_gait_terms_environment_and_noise_from_the_command_line(tmp_path, capsys
     assert guidewalk.main([*argv, *options, "--out", str(first)]) == 0
     config = json.loads((first / "config.json").read_text())
     # the profile's terms stay, swing is dropped, single is added to the preset
-    assert config["gait_rewards"] == {"speed": 0.05, "step": 1.0, "alive": 0.1, "single": 0.02}
+    expected = {"speed": 0.05, "step": 1.0, "flight": 0.1, "alive": 0.1, "single": 0.02}
+    assert config["gait_rewards"] == expected
     assert config["rewards"] == {"or": 0.01, "jerk": 0.001, "fall": 10.0, **config["gait_rewards"]}
     assert config["env_kwargs"]["saturation_angle"] == 0.2
     assert config["env_kwargs"]["action_mode"] == "position"  # the profile's, kept
@@ -228,7 +229,7 @@ def test_distance_reward_is_paid_as_the_robot_needs():
     harnack = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
     assert TrainConfig(robot="compass").weights() == harnack
     progress = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "progress": 1.0}
-    terms = {"speed": 0.05, "step": 1.0, "swing": 0.5}
+    terms = {"speed": 0.05, "step": 1.0, "swing": 0.5, "flight": 0.1}
     gait = {"or": 0.01, "jerk": 0.001, "fall": 10.0, **terms}
     assert TrainConfig(robot="infant-planar").weights() == gait
     infant_final = TrainConfig(robot="infant-planar", distance_reward="final").weights()

@@ -33,6 +33,9 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | the widest base of support d*: 0 within it, -1 at 2 d* (constant in the plane,   |
 |            | where the feet keep the hips' lateral offset)                                    |
 
+The measurements quoted below, as infant_planar.md or infant_3d.md, are the lab logs in
+docs/experiments/.
+
 `HARNACK_WEIGHTS` are Harnack et al.'s (orthant 0.01, jerk 0.001, fall 10, final distance 1),
 the compass environment's default.
 
@@ -42,10 +45,10 @@ beyond (fewer steps, each capped at 1), so the cadence comes out as v* / s*, and
 short steps earns little however fast it steps. No step is penalised: with a penalty for short
 and backward steps (min(s, s*) / s* - 1/2, floored at -1) the infant learnt to stand, since its
 first clumsy steps cost; paying only steps beyond s* / 2 left no gradient below that, and it
-shuffled in 4 cm steps (README, "The infant's gait"). `speed` rises
+shuffled in 4 cm steps (infant_planar.md, "The infant's gait"). `speed` rises
 linearly from standing, so that a learner that stands still is drawn towards walking (a Gaussian
-kernel about v* is nearly flat there, and policies trained with one stood: README), and falls
-again past v*, against scurrying. Their targets are the environment's `target_speed` and
+kernel about v* is nearly flat there, and policies trained with one stood: infant_planar.md), and
+falls again past v*, against scurrying. Their targets are the environment's `target_speed` and
 `target_step`.
 
 The step is the smaller of the jump and half the stride, because each alone pays a limp. The
@@ -57,40 +60,40 @@ steps (measured: step-length symmetry indices of 0.7-3.9 on 2 of 5 seeds). In a 
 the two are equal.
 
 Each step is paid no more than the step before it, so that the short step of a limp is paid
-twice. Half the stride already pays a limp's long step only the mean of the two, but that left
-all 5 infant seeds outside the band's step-length symmetry (indices 0.26-0.46, README): a limp of
-17- and 12-cm steps earned 14.5^2 + 12^2 where a walk of 14.5-cm steps earns 2 * 14.5^2. Paid
+twice. Half the stride already pays a limp's long step only the mean of the two, but that left all 5
+infant seeds outside the band's step-length symmetry (indices 0.26-0.46, infant_planar.md): a limp
+of 17- and 12-cm steps earned 14.5^2 + 12^2 where a walk of 14.5-cm steps earns 2 * 14.5^2. Paid
 min(s_k, s_(k-1)), the limp earns 2 * 12^2: the short step sets the pay of both.
 
 `swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
-little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds
-in the band, README); a touchdown after a swing shorter than t* costs, in proportion, and one
-after a swing of up to 2 t* earns, as the feet-air-time term of Rudin et al. 2021 (legged_gym).
-A swing is the time the foot was off the ground while the other foot was on it: the time off
-the ground alone counted a two-footed hop's flight as a swing of the landing foot, so a hop
-with long flights earned what a walk's swings earn (README, "Hops": 16 of 18 infant policies
+little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds in
+the band, infant_planar.md); a touchdown after a swing shorter than t* costs, in proportion, and one
+after a swing of up to 2 t* earns, as the feet-air-time term of Rudin et al. 2021 (legged_gym). A
+swing is the time the foot was off the ground while the other foot was on it: the time off the
+ground alone counted a two-footed hop's flight as a swing of the landing foot, so a hop with long
+flights earned what a walk's swings earn (infant_planar.md, "Hops": 16 of 18 infant policies
 hopped). Counted this way, a hop's landings have swung 0 and cost as much as a shuffle's.
 
 `single` is the dense counterpart of `swing`. `swing` pays at the touchdown only, and a learner
 that has found a shuffle does not leave it: 2 of 5 infant seeds with the mirror loss pattered at
 5-8 steps/s with both feet down 72-76 % of the time, and stayed there for 350k steps, though
 their shuffle earned -2 per second against a walk's +2 (speed 1.5, step 0.25, swing -3.1 against
-0.6, 1.2 and 0.4: README). Paid on every control step in single support, lifting a foot pays at
-once. Neither foot down (a hop or a run) earns nothing, as both down does. Measured at 0.02 over
-5 seeds it lengthened the median step (0.27 -> 0.35 leg lengths) and cost success (95 % -> 80 %),
-so the infant's profile leaves it out.
+0.6, 1.2 and 0.4: infant_planar.md). Paid on every control step in single support, lifting a foot
+pays at once. Neither foot down (a hop or a run) earns nothing, as both down does. Measured at 0.02
+over 5 seeds it lengthened the median step (0.27 -> 0.35 leg lengths) and cost success
+(95 % -> 80 %), so the infant's profile leaves it out.
 
 `flight` is against the bounce. A walk always has a foot on the ground; without the mirror
-loss none of 10 infant seeds hopped, but their gaits spent 13-16 % of the time with both feet
-off it (README, "Against the hop"), outside the toddler band's 10 %. `single` pays one foot
-down against two and leaves a flight unpaid, so it does not tell a bounce from a walk.
+loss none of 10 infant seeds hopped, but their gaits spent 13-16 % of the time with both feet off it
+(infant_planar.md, "Against the hop"), outside the toddler band's 10 %. `single` pays one foot down
+against two and leaves a flight unpaid, so it does not tell a bounce from a walk.
 
 `width` is against the straddle. Every 3D infant policy that learnt to stand did so on feet
-0.42-0.46 m apart (the median step width of 20 starts, README "The infant in 3D"), three times
+0.42-0.46 m apart (the median step width of 20 starts, infant_3d.md), three times
 a toddler's widest base of support: a split stance is stable, and nothing in the other terms
 costs it. Paid densely, as the posture it is, beyond the band's 0.15 m (`target_width`), and
 not floored: capped at -1 (from 0.30 m), it left a 0.37-m straddle no gradient (one scout,
-README), and the legs bound the width anyway.
+infant_3d.md), and the legs bound the width anyway.
 
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
