@@ -247,6 +247,7 @@ _INFANT_3D = replace(
     # `alive` pays standing while it learns to. The balance help taught it to lean on the
     # catch (all 58 unassisted evaluations over 1M steps fell, a spotter's deadband too);
     # propulsion alone, withdrawn over 600k of 3M steps, gave the first unassisted walker.
+    # `flight` came with the planar terms after session 13's 3D batches had started.
     gait_rewards={**_INFANT_PLANAR.gait_rewards, "alive": 0.1},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
     # The 3D rounds of infant_3d.md had the mirror loss too, and hopped (4 of 4); without it a scout
