@@ -27,7 +27,7 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | foot that never left it or hopped, 0 at t*, at most +1; 0 on every other step    |
 | `single`   | +1 on a step that ends with exactly one foot on the ground, else 0 (always 0 on  |
 |            | the compass, whose pinned feet have no contacts)                                 |
-| `flight`   | -1 on a step that ends with neither foot on the ground, else 0 (always 0 on the   |
+| `flight`   | -1 on a step that ends with neither foot on the ground, else 0 (always 0 on the  |
 |            | pinned compass)                                                                  |
 | `width`    | -max(0, d - d*) / d* of the lateral distance d between the two feet (m) against  |
 |            | the widest base of support d*: 0 within it, -1 at 2 d* (constant in the plane,   |
