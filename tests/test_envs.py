@@ -158,33 +158,25 @@ def test_every_reward_term_is_in_info_and_sums_to_the_reward(env_id):
     env.close()
 
 
-def test_single_support_is_paid_on_the_steps_with_one_foot_down():
-    env = make("guidewalk/InfantPlanar-v0", rewards={"single": 0.5}, episode_duration=2.0)
+@pytest.mark.parametrize(
+    ("term", "flag", "holds", "pay"),
+    [
+        ("single", "single_support", lambda left, right: left != right, 0.5),
+        ("flight", "flight", lambda left, right: not (left or right), -0.5),
+    ],
+)
+def test_contact_terms_pay_exactly_the_steps_they_name(term, flag, holds, pay):
+    env = make("guidewalk/InfantPlanar-v0", rewards={term: 0.5}, episode_duration=2.0)
     env.reset(seed=0)
     env.action_space.seed(0)
     paid, done = {True: set(), False: set()}, False
     while not done:
         _, reward, terminated, truncated, info = env.step(env.action_space.sample())
-        left, right = env.unwrapped.gait.contacts
-        assert info["single_support"] == (left != right)
-        paid[left != right].add(reward)
+        named = holds(*env.unwrapped.gait.contacts)
+        assert info[flag] == named
+        paid[named].add(reward)
         done = terminated or truncated
-    assert paid == {True: {0.5}, False: {0.0}}  # both kinds of step occurred, each paid right
-    env.close()
-
-
-def test_flight_costs_the_steps_with_neither_foot_down():
-    env = make("guidewalk/InfantPlanar-v0", rewards={"flight": 0.5}, episode_duration=2.0)
-    env.reset(seed=0)
-    env.action_space.seed(0)
-    paid, done = {True: set(), False: set()}, False
-    while not done:
-        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
-        airborne = not any(env.unwrapped.gait.contacts)
-        assert info["flight"] == airborne
-        paid[airborne].add(reward)
-        done = terminated or truncated
-    assert paid == {True: {-0.5}, False: {0.0}}
+    assert paid == {True: {pay}, False: {0.0}}  # both kinds of step occurred, each paid right
     env.close()
 
 
