@@ -12,6 +12,7 @@ from gymnasium.utils.env_checker import check_env
 import rl
 from controllers.assistance import Assistance, ConstantWrench
 from rl.envs.reward_terms import HARNACK_WEIGHTS, TERMS
+from rl.learning.evaluation import evaluate_policy
 
 ENV_IDS = list(rl.envs.ENV_IDS)
 GOSWAMI_FIXED_POINT = (0.218775, -0.323775, -1.092867, -0.376135)
@@ -188,6 +189,8 @@ def test_the_pinned_compass_is_never_in_flight():
         assert info["flight"] is False and info["reward_flight"] == 0.0
         if terminated:
             break
+    (episode,) = evaluate_policy(env, lambda obs: np.zeros(env.action_space.shape), 1)
+    assert episode.flight == 0.0  # its feet have no contacts, and it is never in the air
     env.close()
 
 

@@ -142,7 +142,7 @@ def rollout(
         steps += 1
         previous, contacts = contacts, base.gait.contacts
         both += all(contacts)
-        airborne += not any(contacts)
+        airborne += info["flight"]  # the env's flag: the pinned compass's feet have no contacts
         for leg in (0, 1):
             if contacts[leg] and not previous[leg]:
                 result.landings[leg].append(float(data.time))
