@@ -8,6 +8,7 @@ so that controllers implement it and environments consume it without a cycle.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -28,6 +29,12 @@ class BodyState:
     time: float
     rotation: NDArray[np.float64] = field(default_factory=lambda: np.eye(3))
     angular_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def heading(self) -> float:
+        """The angle (rad, in (-pi, pi], about +z) of the body's x axis in the horizontal plane:
+        0 facing +x, the direction of walking."""
+        return math.atan2(self.rotation[1, 0], self.rotation[0, 0])
 
 
 @runtime_checkable

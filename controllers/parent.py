@@ -1,11 +1,13 @@
 """The parent system: PD forces on the pelvis that hold it up and upright and lead it forward.
 
 Balance holds the pelvis (the hip, for the compass walker) at its standing height and, for 3D
-robots, at its lateral position and upright; propulsion drives the forward velocity towards a
-walking speed, optionally ramped up from rest. Each axis is u = strength * (kp e + kd de/dt) with
-the gains of `tune_parent`, and the assistance vector x = (balance, propulsion) scales them: 1 is
-the tuned help, 0 none. This is what a curriculum withdraws. A deadband on the balance axes makes
-the parent a spotter: it leaves the body alone near upright and only catches it when it falls.
+robots, at its lateral position and upright. Propulsion leads: it drives the forward velocity
+towards a walking speed, optionally ramped up from rest, and turns a 3D robot's pelvis back to
+face +x, as a parent leading by the hands sets the pace and the direction. Each axis is
+u = strength * (kp e + kd de/dt) with the gains of `tune_parent`, and the assistance vector
+x = (balance, propulsion) scales them: 1 is the tuned help, 0 none. This is what a curriculum
+withdraws. A deadband on the balance axes makes the parent a spotter: it leaves the body alone
+near upright and only catches it when it falls.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ __all__ = [
 ]
 
 BALANCE_AXES = ("height", "lateral", "roll", "pitch")
+ROTATIONAL_AXES = ("roll", "pitch", "yaw")
 
 
 @dataclass(frozen=True)
@@ -44,8 +47,8 @@ class BodyProperties:
     com_height: float
     standing_height: float
     """Height of the pelvis origin when standing (m): the balance target."""
-    inertia: tuple[float, float]
-    """Centroidal roll and pitch inertia (kg m^2)."""
+    inertia: tuple[float, float, float]
+    """Centroidal roll, pitch and yaw inertia (kg m^2)."""
     gravity: float
 
 
@@ -67,7 +70,7 @@ def body_properties(robot: str, description: RobotDescription | None = None) -> 
         mass=float(data.Ig.mass),
         com_height=float(data.com[0][2]),
         standing_height=float(data.oMf[model.getFrameId(entry.pelvis, pin.BODY)].translation[2]),
-        inertia=(float(inertia[0, 0]), float(inertia[1, 1])),
+        inertia=(float(inertia[0, 0]), float(inertia[1, 1]), float(inertia[2, 2])),
         gravity=float(np.linalg.norm(model.gravity.linear)),
     )
 
@@ -78,7 +81,7 @@ def parent_axes(robot: str) -> tuple[str, ...]:
     forward."""
     kinds = [joint.kind for joint in get_robot(robot).description().bodies[0].joints]
     if "free" in kinds:
-        return ("height", "lateral", "roll", "pitch", "forward")
+        return ("height", "lateral", "roll", "pitch", "yaw", "forward")
     if "hinge" in kinds:
         return ("height", "pitch", "forward")
     return ("height", "forward")
@@ -124,8 +127,8 @@ def tune_parent(
     for axis in parent_axes(robot):
         loop, spec = AXIS_DEFAULTS[axis]
         spec = with_overrides((specs or {}).get(axis, spec), **overrides)
-        rotational = axis in ("roll", "pitch")
-        mass = body.inertia[axis == "pitch"] if rotational else body.mass
+        rotational = axis in ROTATIONAL_AXES
+        mass = body.inertia[ROTATIONAL_AXES.index(axis)] if rotational else body.mass
         scale = weight * body.com_height if rotational else weight
         tuned[axis] = tune_axis(axis, loop, mass, scale, spec)
     return tuned
@@ -237,6 +240,8 @@ class ParentSystem:
                 rate = (error - self._last[1]) / (state.time - self._last[0])
             self._last = (state.time, error)
             force[0] = propulsion * (self._kp["forward"] * error + self._kd["forward"] * rate)
+        if propulsion > 0 and "yaw" in self._kp:
+            torque[2] = propulsion * self._pd("yaw", -state.heading, state.angular_velocity[2])
         return force, torque
 
     def _pd(self, axis: str, error: float, rate: float) -> float:

@@ -1,8 +1,8 @@
 """PD gains of the parent system, chosen with CasADi (Opti + IPOPT) to meet stated specifications.
 
-Each assisted axis is a unit loop: a position loop (height, lateral position, roll, pitch) whose
-plant is the body's mass (or inertia) 1/(m s^2), or the propulsion loop on forward velocity whose
-plant is 1/(m s); the controller is u = kp e + kd de/dt. The softest gains (smallest kp) that
+Each assisted axis is a unit loop: a position loop (height, lateral position, roll, pitch, yaw)
+whose plant is the body's mass (or inertia) 1/(m s^2), or the propulsion loop on forward velocity
+whose plant is 1/(m s); the controller is u = kp e + kd de/dt. The softest gains (smallest kp) that
 meet the damping ratio, the settling time, the force limit and the sag limit are chosen, because
 the parent system should help no more than the specification asks. The settling time is
 constrained through the slowest closed-loop pole and then calibrated against python-control's
@@ -80,6 +80,9 @@ AXIS_DEFAULTS: dict[str, tuple[LoopKind, LoopSpec]] = {
     "lateral": ("position", LoopSpec(settling_time=1.0, max_force_fraction=0.5)),
     "roll": ("position", LoopSpec(settling_time=0.5, reference_error=0.1, max_force_fraction=0.5)),
     "pitch": ("position", LoopSpec(settling_time=0.5, reference_error=0.1, max_force_fraction=0.5)),
+    # Turn the pelvis back to face +x within a second, softly: at the 3D band's heading drift
+    # of 0.3 rad, at most a tenth of the torque scale.
+    "yaw": ("position", LoopSpec(settling_time=1.0, reference_error=0.3, max_force_fraction=0.1)),
     # Pull forward towards the walking speed, gently: a parent leads, the child walks.
     "forward": (
         "velocity",
@@ -96,7 +99,7 @@ class TunedAxis:
     name: str
     loop: LoopKind
     mass: float
-    """Mass (kg) or, for roll and pitch, inertia (kg m^2) of the plant."""
+    """Mass (kg) or, for roll, pitch and yaw, inertia (kg m^2) of the plant."""
     kp: float
     kd: float
     spec: LoopSpec

@@ -81,7 +81,7 @@ def test_bad_specification():
 def test_axes_and_body_follow_the_robot():
     assert parent_axes("compass") == ("height", "forward")
     assert parent_axes("infant-planar") == ("height", "pitch", "forward")
-    assert parent_axes("infant") == ("height", "lateral", "roll", "pitch", "forward")
+    assert parent_axes("infant") == ("height", "lateral", "roll", "pitch", "yaw", "forward")
     body = body_properties("compass")
     assert body.mass == pytest.approx(20.0) and body.com_height == pytest.approx(0.75)
     assert body_properties("infant-planar").mass == pytest.approx(10.90487, abs=1e-5)
@@ -136,6 +136,36 @@ def test_propulsion_leads_to_the_target_speed_and_strength_scales(infant_parent)
     assert np.allclose(parent.wrench(state(velocity=(0.1, 0, 0)))[0], 0.0)
     with pytest.raises(ValueError, match="strength"):
         parent.strength = (-1.0, 0.0)
+
+
+def test_propulsion_turns_the_pelvis_back_to_face_forward(infant_parent):
+    parent, body = infant_parent
+    gains = parent.gains["yaw"]
+    # The infant's body: yaw inertia far below roll and pitch (a tall, narrow body), so the
+    # softest loop that settles in 1 s asks for a torque of about 1 % of m g h at 0.3 rad.
+    assert (
+        body.inertia[2] == pytest.approx(0.0439, abs=1e-3)
+        and gains.kp < 0.05 * parent.gains["roll"].kp
+    )
+    assert gains.achieved["settling_time"] == pytest.approx(1.0, abs=0.02)
+
+    def turned(angle, rate=0.0):
+        c, s = math.cos(angle), math.sin(angle)
+        yawed = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        upright = body.standing_height
+        return state(position=(0, 0, upright), rotation=yawed, omega=(0, 0, rate))
+
+    parent.reset()
+    parent.strength = (0.0, 1.0)
+    _, torque = parent.wrench(turned(0.2, rate=0.5))  # turned left, and turning on
+    assert torque[2] == pytest.approx(-gains.kp * 0.2 - gains.kd * 0.5)
+    assert torque[:2] == pytest.approx([0.0, 0.0], abs=1e-12)  # yaw is no lean
+    _, back = parent.wrench(turned(math.pi - 0.1))  # nearly about-face: the short way round
+    assert back[2] == pytest.approx(-gains.kp * (math.pi - 0.1))
+    _, wrapped = parent.wrench(turned(-math.pi + 0.1))
+    assert wrapped[2] == pytest.approx(gains.kp * (math.pi - 0.1))
+    parent.strength = (1.0, 0.0)  # heading is the leading hand's, not the balance's
+    assert parent.wrench(turned(0.2))[1][2] == 0.0
 
 
 def test_ramped_target_speed():

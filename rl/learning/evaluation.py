@@ -127,7 +127,7 @@ def rollout(
     done = False
     steps = both = airborne = upright = 0
     contacts = base.gait.contacts
-    yaw, turned = _yaw(base.body_state().rotation), 0.0
+    yaw, turned = base.body_state().heading, 0.0
     cos_upright = math.cos(UPRIGHT_TILT)
     terms = {name: 0.0 for name, weight in base.reward_weights.items() if weight}
     while not done:
@@ -148,9 +148,8 @@ def rollout(
                 result.landings[leg].append(float(data.time))
         pelvis = base.body_state()
         upright += pelvis.rotation[2, 2] > cos_upright
-        new_yaw = _yaw(pelvis.rotation)
-        turned += math.remainder(new_yaw - yaw, math.tau)
-        yaw = new_yaw
+        turned += math.remainder(pelvis.heading - yaw, math.tau)
+        yaw = pelvis.heading
         if info["touchdown"]:
             stance = info["stance"]
             foot_x, foot_y, _ = base.gait.foot_position(stance)
@@ -169,12 +168,6 @@ def rollout(
     result.upright = upright / steps
     result.reward_terms = terms
     return result
-
-
-def _yaw(rotation: np.ndarray) -> float:
-    """The heading of a body of world rotation `rotation`: the angle of its x axis in the
-    world's horizontal plane."""
-    return math.atan2(rotation[1, 0], rotation[0, 0])
 
 
 def evaluate_policy(
