@@ -107,7 +107,8 @@ def _screenshot(html, png):
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs it)")
 def test_chromium_draws_the_robot_where_it_stands(tmp_path, standing):
     robot = _screenshot(write_html(standing, tmp_path / "robot.html"), tmp_path / "robot.png")
-    empty = _screenshot(write_html(None, tmp_path / "empty.html"), tmp_path / "empty.png")
+    stage = write_html(standing, tmp_path / "empty.html", robot=False)
+    empty = _screenshot(stage, tmp_path / "empty.png")
     assert robot.shape == (HEIGHT, WIDTH, 3)
     assert empty.std() > 5  # the stage itself rendered (sky gradient, grid): WebGL works
     changed = np.abs(robot - empty).max(axis=2) > 40
@@ -205,3 +206,13 @@ def test_filmstrip_of_a_trajectory_side_and_front(tmp_path):
     first, last = side[:, :100].astype(int), side[:, 200:].astype(int)
     assert np.abs(last - first).max() > 50  # the legs opened
     assert np.abs(front.astype(int) - side).max() > 50  # another camera
+
+
+def test_a_replay_is_framed_by_the_top_of_the_robot_not_its_highest_joint():
+    entry = get_robot("infant-planar")
+    description = entry.description()
+    replay = pose_replay(description, entry.standing_configuration(description)[None], 0.01)
+    # The welded torso and head stand on the pelvis: the top of the head, 0.778 m, against the
+    # highest body origin's 0.405 m (a camera framing those cut the head off).
+    assert replay.height == pytest.approx(0.778, abs=0.005)
+    assert replay.positions[0, :, 2].max() == pytest.approx(0.405, abs=0.005)

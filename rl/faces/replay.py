@@ -62,8 +62,14 @@ class Replay:
 
     @property
     def height(self) -> float:
-        """Height (m) of the highest body origin at the start: the scale a camera frames."""
-        return float(self.positions[0, :, 2].max())
+        """Height (m) of the robot's top at the start, the scale a camera frames: the highest
+        point of its geoms' bounding spheres (the world's, the floor, left out). Body origins
+        alone frame an infant by its pelvis, whose welded torso and head stand above it."""
+        data = mujoco.MjData(self.model)
+        data.qpos[:] = self.qpos[0]
+        mujoco.mj_kinematics(self.model, data)
+        robot = self.model.geom_bodyid > 0
+        return float((data.geom_xpos[robot, 2] + self.model.geom_rbound[robot]).max())
 
     def body_positions(self, name: str) -> np.ndarray:
         """(T, 3) world positions of the body called `name`."""

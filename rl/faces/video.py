@@ -19,11 +19,15 @@ import numpy as np
 from rl.faces.replay import Replay
 from rl.faces.viewer import CAMERA_OFFSET
 
-__all__ = ["VIEWS", "frame_count", "render_frames", "write_filmstrip", "write_video"]
+__all__ = ["FILL", "VIEWS", "frame_count", "render_frames", "write_filmstrip", "write_video"]
 
 VIEWS = {"side": 90.0, "front": 180.0}
 """Camera azimuths (deg): "side" looks along +y, from the robot's right; "front" along -x, at
 the robot walking towards the camera."""
+
+
+FILL = 0.6
+"""Share of the frame's height that the robot's standing height fills."""
 
 
 def frame_count(replay: Replay, fps: float) -> int:
@@ -56,7 +60,8 @@ def render_frames(
     size = replay.height
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-    camera.distance = size * float(np.linalg.norm(CAMERA_OFFSET))
+    fovy = np.radians(model.vis.global_.fovy)
+    camera.distance = size / (FILL * 2.0 * np.tan(fovy / 2.0))
     camera.azimuth = VIEWS[view]
     camera.elevation = -float(np.degrees(np.arctan2(CAMERA_OFFSET[2], -CAMERA_OFFSET[1])))
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)

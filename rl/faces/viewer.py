@@ -113,16 +113,15 @@ def _draw_robot(vis: meshcat.Visualizer, replay: Replay) -> None:
         vis["force/head"].set_transform(tf.translation_matrix([0.0, 0.9, 0.0]))
 
 
-def draw_replay(vis: meshcat.Visualizer, replay: Replay | None) -> None:
-    """Draw the robot (and force arrow) and set the replay's animation; None draws the empty
-    stage only, camera included, to compare a rendering against.
+def draw_replay(vis: meshcat.Visualizer, replay: Replay, robot: bool = True) -> None:
+    """Draw the robot (and force arrow) and set the replay's animation; `robot=False` draws the
+    empty stage only, seen by the replay's camera, to compare a rendering against.
 
     The camera follows the pelvis along x by moving the world (robot, arrow, grid and axes) back by
     the pelvis's x: meshcat's orbit controls keep looking at a fixed point."""
-    if replay is None:
-        _set_camera(vis, 1.0)
-        return
     _set_camera(vis, replay.height)
+    if not robot:
+        return
     _draw_robot(vis, replay)
     weight = replay.description.total_mass * np.linalg.norm(replay.description.gravity)
     shift = np.zeros((len(replay.qpos), 3))
@@ -161,12 +160,13 @@ def _visualizer() -> Iterator[meshcat.Visualizer]:
             server.wait()
 
 
-def write_html(replay: Replay | None, path: str | Path) -> Path:
-    """Write the replay as a standalone HTML animation (three.js inlined: it opens offline)."""
+def write_html(replay: Replay, path: str | Path, robot: bool = True) -> Path:
+    """Write the replay as a standalone HTML animation (three.js inlined: it opens offline);
+    `robot` as in `draw_replay`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with _visualizer() as vis:
-        draw_replay(vis, replay)
+        draw_replay(vis, replay, robot)
         path.write_text(vis.static_html())
     return path
 
