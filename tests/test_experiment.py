@@ -2,6 +2,7 @@
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,11 +12,13 @@ from rl.learning.evaluation import evaluate_run
 from rl.learning.experiment import (
     MODELS,
     TABLE_METRICS,
+    ExperimentResumeError,
     best_so_far,
     run_experiment,
     summarise_experiment,
     walking_record,
 )
+from rl.learning.run_dir import RunDir
 from rl.learning.seed_stats import describe, mann_whitney
 from rl.learning.trainer import TrainConfig
 
@@ -91,6 +94,33 @@ def test_local_experiment_writes_table_and_figure(tmp_path):
         run = tmp_path / "for" / f"seed{seed}"
         distances.append(evaluate_run(run, best=(run / "best_policy.pt").exists())["distance_10s"])
     assert row_for["distance_10s"]["median"] == pytest.approx(np.median(distances), rel=1e-12)
+
+
+def test_sb3_is_a_fifth_row_whose_runs_read_as_any(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    base = replace(BASE, steps=1200, eval_every=400)  # past SB3's 1000 steps of warm-up
+    models = ("p+or", "sb3")
+    summary = run_experiment(base, seeds=2, out=tmp_path, models=models, threshold=0.5)
+    row = summary["table"]["sb3"]
+    assert set(row["u_test_p"]) == {"steps_to_walk", "best_distance"}
+    run = tmp_path / "sb3" / "seed1"
+    assert (run / "policy.zip").exists() and not (run / "policy.pt").exists()
+    config = json.loads((run / "config.json").read_text())
+    assert config["parent"] == "none" and config["learner"] == "sb3-td3"
+    steps = [int(row["step"]) for row in RunDir(run).read_progress()]
+    assert steps == [400, 800, 1200]  # the trainer's evaluations, at its steps
+    distances = []
+    for seed in (0, 1):
+        run = tmp_path / "sb3" / f"seed{seed}"
+        distances.append(evaluate_run(run, best=(run / "best_policy.zip").exists())["distance_10s"])
+    assert row["distance_10s"]["median"] == pytest.approx(np.median(distances), rel=1e-12)
+    # resumed, finished SB3 runs are evaluated again, not retrained; an unfinished one is refused
+    again = run_experiment(base, 2, tmp_path, models=models, threshold=0.5, resume=True)
+    assert again["table"]["sb3"]["distance_10s"] == row["distance_10s"]
+    assert len(RunDir(run).read_progress()) == 3
+    (run / "policy.zip").unlink()
+    with pytest.raises(ExperimentResumeError, match="unfinished SB3 run"):
+        run_experiment(base, 2, tmp_path, models=models, resume=True)
 
 
 def test_ray_backend_on_a_local_instance(tmp_path):

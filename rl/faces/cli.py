@@ -161,7 +161,11 @@ def register(
     experiment.add_argument("--seeds", type=int, default=5, help="seeds 0..K-1 per model")
     experiment.add_argument("--steps", type=int, default=100_000, help="steps per run")
     experiment.add_argument(
-        "--models", default="p+or,or,p+for,for", help="comma-separated models to run"
+        "--models",
+        default="p+or,or,p+for,for",
+        help="comma-separated models to run: the paper's four, and sb3 for Stable-Baselines3's "
+        "TD3 on Model_or's environment and reward without a parent, one seed at a time "
+        "(default: p+or,or,p+for,for)",
     )
     experiment.add_argument(
         "--eval-every", type=int, default=5_000, help="steps between unassisted evaluations"

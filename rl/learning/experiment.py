@@ -7,7 +7,9 @@ table gives, per model, the steps until the unassisted policy first walks `thres
 10 s, the seeds whose best policy is in the gait band, and that policy's unassisted figures, as
 median, interquartile range and bootstrap 95 % interval over seeds, with Mann-Whitney U tests of
 p+or against the others; the figure is the median learning curves with bootstrap bands (the
-paper's Fig. 5).
+paper's Fig. 5). `sb3` adds what a user would pick instead as a fifth row: Stable-Baselines3's
+TD3 on Model_or's environment and reward, without a parent (`rl.learning.sb3_baseline`), one
+process or task per seed.
 """
 
 from __future__ import annotations
@@ -27,11 +29,13 @@ from matplotlib.figure import Figure
 from rl.learning.config import TrainConfig
 from rl.learning.evaluation import evaluate_run
 from rl.learning.run_dir import RunDir
+from rl.learning.sb3_baseline import train_sb3_td3
 from rl.learning.seed_stats import bootstrap_median, describe, mann_whitney
 from rl.learning.trainer import train_seeds
 from rl.profiles import profile
 
 __all__ = [
+    "BASELINES",
     "MODELS",
     "ExperimentResumeError",
     "best_so_far",
@@ -50,6 +54,8 @@ MODELS: dict[str, dict[str, str]] = {
     "for": {"parent": "none", "reward": "for"},
 }
 """The paper's models: Model_p+or is the guide model, the other three its controls."""
+BASELINES: dict[str, dict[str, str]] = {"sb3": {"parent": "none", "reward": "or"}}
+"""Models of other learners, run on the same environment, reward, budget and evaluation."""
 
 
 TABLE_METRICS = (
@@ -74,14 +80,21 @@ def _run_seeds(
     out: str,
     overwrite: bool = False,
     resume: bool = False,
+    sb3: bool = False,
 ) -> dict[int, dict[str, Any]]:
-    """One batch of training runs, the seeds of a model, in out/seed<S>, and their evaluations
-    (module level, so that process pools and Ray can pickle it)."""
-    train_seeds(config, seeds, out, resume=resume, progress=False, overwrite=overwrite)
+    """One job: a model's `seeds` trained in out/seed<S> (guidewalk's learner as one batch,
+    `train_seeds`; with `sb3`, SB3's TD3 one seed after another, and held runs, finished, are
+    not trained again), and each seed's best policy evaluated (its final one where none was
+    kept). Module level, so that process pools and Ray can pickle it."""
+    if not sb3:
+        train_seeds(config, seeds, out, resume=resume, progress=False, overwrite=overwrite)
+    elif not resume:
+        for seed in seeds:
+            train_sb3_td3(replace(config, seed=seed), RunDir.seed_folder(out, seed), overwrite)
     results = {}
     for seed in seeds:
         run = RunDir.seed_folder(out, seed)
-        best = run.joinpath(RunDir.BEST_POLICY).exists()  # absent if every evaluation fell
+        best = RunDir(run).policy_path(best=True).exists()  # absent if every evaluation fell
         result = evaluate_run(run, episodes=EVALUATION_STARTS, best=best)
         result["in_band"] = float(result.get("in_band", False))
         results[seed] = result
@@ -113,6 +126,11 @@ def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> bool:
             f"resume needs all or none of a model's seeds"
         )
     for seed, folder in zip(seeds, folders, strict=True):
+        if folder.is_sb3() and not folder.policy_path().exists():
+            raise ExperimentResumeError(
+                f"{folder.path} holds an unfinished SB3 run, which cannot resume; "
+                "move it away or use --overwrite"
+            )
         wanted = replace(config, seed=seed).resolved().to_dict()
         stored = TrainConfig.from_dict(folder.read_config()).to_dict()
         differ = sorted(k for k in wanted if k != "steps" and wanted[k] != stored.get(k))
@@ -164,21 +182,23 @@ def run_experiment(
         raise ValueError(f"seeds must be at least 1, got {seeds}")
     if resume and overwrite:
         raise ValueError("resume continues the runs that overwrite would replace: choose one")
-    unknown = sorted(set(models) - set(MODELS))
+    known = {**MODELS, **BASELINES}
+    unknown = sorted(set(models) - set(known))
     if unknown:
-        raise ValueError(f"unknown model(s) {', '.join(unknown)}; choose from {', '.join(MODELS)}")
+        raise ValueError(f"unknown model(s) {', '.join(unknown)}; choose from {', '.join(known)}")
     out = Path(out)
-    groups = [tuple(range(seeds))] if batch else [(seed,) for seed in range(seeds)]
     jobs = []
     for model in models:
-        config, folder = replace(base, **MODELS[model]), out / model
-        for group in groups:
+        config, folder = replace(base, **known[model]), out / model
+        sb3 = model in BASELINES
+        together = batch and not sb3  # SB3 trains one learner at a time
+        for group in [tuple(range(seeds))] if together else [(seed,) for seed in range(seeds)]:
             held = resume and _held(config, group, folder)
-            jobs.append((model, group, config, str(folder), held))
+            jobs.append((model, group, config, str(folder), held, sb3))
     if not overwrite:  # refuses a folder that holds a run, before anything trains
         RunDir.create_all(
             RunDir.seed_folder(path, seed)
-            for _, group, _, path, held in jobs
+            for _, group, _, path, held, _ in jobs
             if not held
             for seed in group
         )
@@ -199,8 +219,8 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
     if backend == "local":
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
             futures = {
-                pool.submit(_run_seeds, config, group, path, overwrite, held): model
-                for model, group, config, path, held in jobs
+                pool.submit(_run_seeds, config, group, path, overwrite, held, sb3): model
+                for model, group, config, path, held, sb3 in jobs
             }
             for future, model in futures.items():
                 collect(model, future.result())
@@ -222,8 +242,8 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
         task = ray.remote(_run_seeds)
         refs = {
-            task.remote(config, group, path, overwrite, held): model
-            for model, group, config, path, held in jobs
+            task.remote(config, group, path, overwrite, held, sb3): model
+            for model, group, config, path, held, sb3 in jobs
         }
         for ref, model in refs.items():
             collect(model, ray.get(ref))

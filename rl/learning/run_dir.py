@@ -13,6 +13,8 @@ A run folder holds
 |                      | read with `weights_only=True`: loading it runs no code)                  |
 | `policy.pt`          | the final policy                                                         |
 | `best_policy.pt`     | the policy of the best multi-start unassisted evaluation so far          |
+| `policy.zip`,        | a Stable-Baselines3 run's (`rl.learning.sb3_baseline`) instead of the    |
+| `best_policy.zip`    | two above                                                                |
 | `tensorboard/`       | TensorBoard scalars                                                      |
 
 Runs of several seeds trained together (`guidewalk train --seeds`) each have such a folder,
@@ -41,7 +43,7 @@ from rl.learning.ddpg import DDPG
 from rl.learning.provenance import differences, provenance
 from toolbox.errors import GuidewalkError
 
-__all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "RunDir", "RunExistsError"]
+__all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "RunDir", "RunExistsError", "SB3Policy"]
 
 CHECKPOINT_FORMAT = 2
 """Version 1 pickled the live environment and agent (checkpoint.pkl); 2 holds data only."""
@@ -58,6 +60,19 @@ PROGRESS_FIELDS = (
     "steps_per_s",
     "wall_time",
 )
+
+
+class SB3Policy:
+    """A saved Stable-Baselines3 TD3 policy behind the `predict` of guidewalk's agents."""
+
+    def __init__(self, path: str | Path) -> None:
+        from stable_baselines3 import TD3
+
+        self.model = TD3.load(path, device="cpu")
+
+    def predict(self, obs: Any, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        """(action, None), deterministic as guidewalk's agents' (exploration is training's)."""
+        return self.model.predict(obs, deterministic=True)[0], None
 
 
 class CheckpointError(GuidewalkError):
@@ -82,6 +97,11 @@ class RunDir:
     """The policy of the best unassisted evaluation so far, kept as Stable-Baselines3's
     EvalCallback keeps best_model: off-policy learners can lose a gait they found, and a
     researcher wants the one they saw walk."""
+    SB3_POLICY = "policy.zip"
+    SB3_BEST_POLICY = "best_policy.zip"
+    SB3_LEARNER = "sb3-td3"
+    """A run of Stable-Baselines3's TD3 (`rl.learning.sb3_baseline`) says so in config.json's
+    "learner" (a key TrainConfig leaves out) and keeps SB3's policy files."""
     TENSORBOARD = "tensorboard"
     FILES = (
         CONFIG,
@@ -92,6 +112,8 @@ class RunDir:
         OLD_CHECKPOINT,
         POLICY,
         BEST_POLICY,
+        SB3_POLICY,
+        SB3_BEST_POLICY,
     )
 
     def __init__(self, path: str | Path) -> None:
@@ -149,12 +171,19 @@ class RunDir:
             (self.path / name).unlink(missing_ok=True)
         shutil.rmtree(self.path / self.TENSORBOARD, ignore_errors=True)
 
+    def is_sb3(self) -> bool:
+        """Whether the run is Stable-Baselines3's."""
+        config = self.path / self.CONFIG
+        return config.exists() and self.read_config().get("learner") == self.SB3_LEARNER
+
     def policy_path(self, best: bool = False) -> Path:
+        if self.is_sb3():
+            return self.path / (self.SB3_BEST_POLICY if best else self.SB3_POLICY)
         return self.path / (self.BEST_POLICY if best else self.POLICY)
 
-    def load_policy(self, best: bool = False) -> tuple[DDPG, TrainConfig]:
+    def load_policy(self, best: bool = False) -> tuple[DDPG | SB3Policy, TrainConfig]:
         """The trained agent (the final policy, or with `best` the best one) and the run's
-        configuration."""
+        configuration; an SB3 run's policy behind the same `predict`."""
         config = TrainConfig.from_dict(self.read_config())
         path = self.policy_path(best)
         if best and not path.exists() and self.policy_path().exists():
@@ -165,7 +194,7 @@ class RunDir:
         if not path.exists():
             raise FileNotFoundError(f"{path} not found: is {self.path} a finished guidewalk run?")
         try:
-            agent = DDPG.load(path)
+            agent = SB3Policy(path) if self.is_sb3() else DDPG.load(path)
         except Exception as exc:
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise CheckpointError(f"{path} cannot be loaded ({reason})") from None
