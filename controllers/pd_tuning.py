@@ -80,9 +80,9 @@ AXIS_DEFAULTS: dict[str, tuple[LoopKind, LoopSpec]] = {
     "lateral": ("position", LoopSpec(settling_time=1.0, max_force_fraction=0.5)),
     "roll": ("position", LoopSpec(settling_time=0.5, reference_error=0.1, max_force_fraction=0.5)),
     "pitch": ("position", LoopSpec(settling_time=0.5, reference_error=0.1, max_force_fraction=0.5)),
-    # Turn the pelvis back to face +x within a second, softly: at the 3D band's heading drift
-    # of 0.3 rad, at most a tenth of the torque scale.
-    "yaw": ("position", LoopSpec(settling_time=1.0, reference_error=0.3, max_force_fraction=0.1)),
+    # Turn the pelvis back to face +x within a second (the softest such gains: on the infant
+    # 1 % of the torque scale at the 3D band's heading drift of 0.3 rad).
+    "yaw": ("position", LoopSpec(settling_time=1.0, reference_error=0.3, max_force_fraction=0.5)),
     # Pull forward towards the walking speed, gently: a parent leads, the child walks.
     "forward": (
         "velocity",

@@ -114,6 +114,40 @@ def test_best_policy_is_kept_only_for_a_walk_without_a_fall(finished):
             evaluate_run(finished, episodes=1, best=True)
 
 
+def test_the_final_selection_keeps_the_candidate_that_holds_from_more_starts(tmp_path):
+    config = tiny(300, robot="infant", select_top=2, select_starts=2)
+    trainer = Trainer(config, tmp_path)
+    last = trainer.agent.actor.layers[-1]
+    states = {}
+    for name, bias in (("stands", 0.0), ("falls", 1.0)):  # all servos at their rest or far off
+        with torch.no_grad():
+            last.weight.zero_()
+            last.bias.fill_(bias)
+        states[name] = trainer.agent.state_dict(include_buffer=False)
+    # the faller was ranked first by a lucky iteration, the stander below it
+    for step, (rank, name) in enumerate((((0.0, -6, 0.0), "stands"), ((1.0, 0, 3.0), "falls"))):
+        trainer.agent.load_state_dict(states[name])
+        trainer.step = 300 * (step + 1)
+        trainer.candidates.offer(rank, trainer.step, trainer.agent.state_dict)
+    trainer.candidates.offer((0.0, -7, 0.0), 900, trainer.agent.state_dict)  # below both
+    assert [c["step"] for c in trainer.candidates.kept] == [600, 300]
+    trainer.run_dir.write_config(trainer.config.to_dict())  # as a run writes it
+    trainer.save_checkpoint()
+    resumed = Trainer.resume(tmp_path).candidates.kept  # the checkpoint carries them
+    assert [(c["step"], c["rank"]) for c in resumed] == [
+        (600, (1.0, 0, 3.0)),
+        (300, (0.0, -6, 0.0)),
+    ]
+    trainer.select_best()
+    records = json.loads((tmp_path / "selection.json").read_text())
+    assert [(r["step"], r["rank"][0], r.get("chosen", False)) for r in records] == [
+        (600, -np.inf, False),  # fell from both of the selection's starts
+        (300, 0.0, True),
+    ]
+    again = evaluate_run(tmp_path, episodes=2, seed=config.seed + 20_000, best=True)
+    assert again["falls"] == 0 and again["distance_10s"] == records[1]["distance_10s"]
+
+
 def test_evaluate_reports_gait_metrics(finished, capsys):
     result = evaluate_run(finished, episodes=1)
     for key in (

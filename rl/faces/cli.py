@@ -670,7 +670,8 @@ def _add_best(parser: argparse.ArgumentParser) -> None:
         "--best",
         action="store_true",
         help="the run's best policy (best_policy.pt: the highest success rate, then gait-band "
-        "criteria met, then median distance, of the training's evaluations), not its final one",
+        "criteria met, then median distance, of the training's evaluations, the top 5 of them "
+        "evaluated again from 20 starts when training ends), not its final one",
     )
 
 

@@ -131,6 +131,15 @@ class TrainConfig:
     then the farthest median distance."""
     trial_episodes: int = 1
     """Rollouts per curriculum trial point."""
+    select_top: int = 5
+    """The policies of the best iterations' evaluations kept as candidates; when training
+    ends each is evaluated again from `select_starts` other starts, and the best of those
+    (the same ranking) becomes best_policy.pt. Ranked on 5 starts alone, the best of 100
+    evaluations is the luckiest as much as the best: its success from the next 20 starts is
+    lower. 0: best_policy.pt is the iterations' best."""
+    select_starts: int = 20
+    """Starts of the final selection's evaluation of each candidate (start seeds from seed
+    + 20000, apart from the iterations' and from `guidewalk evaluate`'s)."""
     checkpoint_every: int = 20_000
     """Steps between checkpoints (taken at the end of the iteration that passes them)."""
     warmup_steps: int | None = None
@@ -160,9 +169,18 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.parent not in ("tuned", "none"):
             raise ValueError(f'parent must be "tuned" or "none", got {self.parent!r}')
-        for name in ("steps", "eval_every", "eval_episodes", "trial_episodes", "checkpoint_every"):
+        for name in (
+            "steps",
+            "eval_every",
+            "eval_episodes",
+            "trial_episodes",
+            "checkpoint_every",
+            "select_starts",
+        ):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.select_top < 0:
+            raise ValueError(f"select_top must be at least 0, got {self.select_top}")
         if self.withdraw_steps is not None and self.withdraw_steps < 1:
             raise ValueError(f"withdraw_steps must be at least 1, got {self.withdraw_steps}")
         if self.refill is not None and self.refill < 0:

@@ -36,7 +36,7 @@ distribution (`rl.learning.seed_stats.describe`), since one seed's result is not
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,6 +54,7 @@ from toolbox.errors import GuidewalkError
 from toolbox.gait_metrics import Touchdown, cost_of_transport, interlimb_phase, step_metrics
 
 __all__ = [
+    "Candidates",
     "Policy",
     "Rollout",
     "band_verdict",
@@ -292,6 +293,61 @@ def summarise(
         summary.update(band_verdict(summary, band))
     summary["per_episode"] = episodes
     return summary
+
+
+class Candidates:
+    """The policies of the best iterations' evaluations, for a final selection. Ranked on a
+    few starts, the best of a hundred evaluations is the luckiest as much as the best, so the
+    `top` best are evaluated again from more starts when training ends, and the best of those
+    is kept. Each is held as `state`, whatever the learner snapshots (guidewalk's agent state,
+    SB3's policy parameters)."""
+
+    def __init__(self, top: int, kept: Sequence[Mapping[str, Any]] = ()) -> None:
+        self.top = top
+        self.kept = [{**c, "rank": tuple(c["rank"])} for c in kept]
+
+    def offer(self, rank: tuple[float, ...], step: int, snapshot: Callable[[], Any]) -> None:
+        """Keep the policy at `step` (its `snapshot()`, taken only then) if its rank is among
+        the `top` best so far and not a fall from every start; a later step wins a tie."""
+        if not self.top or rank == (-math.inf,):
+            return
+        if len(self.kept) == self.top and (rank, step) <= _rank_step(self.kept[-1]):
+            return
+        self.kept.append({"rank": rank, "step": step, "state": snapshot()})
+        self.kept = sorted(self.kept, key=_rank_step, reverse=True)[: self.top]
+
+    def select(self, evaluate: Callable[[Any], dict[str, Any]]) -> tuple[Any, list[dict]] | None:
+        """`evaluate(state)` (a `summarise` result) of each kept policy: the state of the best
+        by `selection_rank` (the later step on a tie) and a record of each, the chosen one
+        marked (selection.json); None if none is kept."""
+        chosen, records = None, []
+        for candidate in self.kept:
+            again = evaluate(candidate["state"])
+            rank = selection_rank(again)
+            records.append(
+                {
+                    "step": candidate["step"],
+                    "iteration_rank": list(candidate["rank"]),
+                    "rank": list(rank),
+                    "success_rate": again["success_rate"],
+                    "distance_10s": again["distance_10s"],
+                    "failed": again.get("failed", []),
+                }
+            )
+            if chosen is None or (rank, candidate["step"]) > chosen[0]:
+                chosen = ((rank, candidate["step"]), candidate["state"], records[-1])
+        if chosen is None:
+            return None
+        chosen[2]["chosen"] = True
+        return chosen[1], records
+
+    def state_dict(self) -> list[dict[str, Any]]:
+        """The kept policies as plain data and the learner's tensors (a checkpoint's)."""
+        return [{**c, "rank": [float(v) for v in c["rank"]]} for c in self.kept]
+
+
+def _rank_step(candidate: Mapping[str, Any]) -> tuple[tuple[float, ...], int]:
+    return candidate["rank"], candidate["step"]
 
 
 def selection_rank(summary: dict[str, Any]) -> tuple[float, ...]:

@@ -12,7 +12,9 @@ A run folder holds
 | `checkpoint.pt`      | everything a resume needs, as tensors and plain data (`torch.save`,    |
 |                      | read with `weights_only=True`: loading it runs no code)                  |
 | `policy.pt`          | the final policy                                                         |
-| `best_policy.pt`     | the policy of the best multi-start unassisted evaluation so far          |
+| `best_policy.pt`     | the policy of the best multi-start unassisted evaluation so far; when   |
+|                      | training ends, the best of the top candidates from more starts           |
+| `selection.json`     | that final selection: each candidate's step and both evaluations          |
 | `policy.zip`,        | a Stable-Baselines3 run's (`rl.learning.sb3_baseline`) instead of the    |
 | `best_policy.zip`    | two above                                                                |
 | `tensorboard/`       | TensorBoard scalars                                                      |
@@ -97,6 +99,7 @@ class RunDir:
     """The policy of the best unassisted evaluation so far, kept as Stable-Baselines3's
     EvalCallback keeps best_model: off-policy learners can lose a gait they found, and a
     researcher wants the one they saw walk."""
+    SELECTION = "selection.json"
     SB3_POLICY = "policy.zip"
     SB3_BEST_POLICY = "best_policy.zip"
     SB3_LEARNER = "sb3-td3"
@@ -112,6 +115,7 @@ class RunDir:
         OLD_CHECKPOINT,
         POLICY,
         BEST_POLICY,
+        SELECTION,
         SB3_POLICY,
         SB3_BEST_POLICY,
     )
@@ -246,6 +250,9 @@ class RunDir:
             writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS, extrasaction="ignore")
             writer.writeheader()
             writer.writerows(rows)
+
+    def write_selection(self, candidates: Iterable[Mapping[str, Any]]) -> None:
+        _atomic_write(self.path / self.SELECTION, json.dumps(list(candidates), indent=2).encode())
 
     def write_schedule_log(self, log: Iterable[Mapping[str, Any]]) -> None:
         _atomic_write(self.path / self.SCHEDULE_LOG, json.dumps(list(log), indent=1).encode())

@@ -4,11 +4,12 @@ It trains on the run's environment, reward and budget without a parent, at the s
 would pick for the task: the configuration's hidden layers, Gaussian noise 0.1, batch 256,
 learning_starts 1000, SB3's other defaults. Every `eval_every` steps it is evaluated
 unassisted as guidewalk's trainer evaluates (`eval_episodes` perturbed starts, the same start
-seeds), and the best policy kept by the trainer's rule (`selection_rank`). The run folder is
-guidewalk's (`RunDir`: config.json, saying "learner": "sb3-td3", provenance.json, progress.csv)
-with SB3's own policy files, policy.zip and best_policy.zip, so that `guidewalk evaluate` and
-`view` and the experiment's table read it as any run. SB3's runs do not resume: a checkpoint
-would need its replay buffer.
+seeds), and its best policy chosen by the trainer's rule (`selection_rank`, then the final
+selection of `Candidates`). The run folder is guidewalk's (`RunDir`: config.json, saying
+"learner": "sb3-td3", provenance.json, progress.csv, selection.json) with SB3's own policy
+files, policy.zip and best_policy.zip, so that `guidewalk evaluate` and `view` and the
+experiment's table read it as any run. SB3's runs do not resume: a checkpoint would need its
+replay buffer.
 """
 
 from __future__ import annotations
@@ -23,7 +24,13 @@ import numpy as np
 import torch
 
 from rl.learning.config import TrainConfig, env_description, make_env
-from rl.learning.evaluation import evaluate_policy, make_evaluation_env, selection_rank, summarise
+from rl.learning.evaluation import (
+    Candidates,
+    evaluate_policy,
+    make_evaluation_env,
+    selection_rank,
+    summarise,
+)
 from rl.learning.run_dir import RunDir
 
 __all__ = ["SB3_TD3", "train_sb3_td3"]
@@ -73,6 +80,7 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
 
         def _on_training_start(self) -> None:
             self.best: tuple[float, ...] = (-np.inf,)
+            self.candidates = Candidates(config.select_top)
             self.start = self.last_time = time.perf_counter()
             self.row: dict[str, Any] = {}
 
@@ -82,14 +90,12 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
             return True
 
         def _evaluate(self) -> None:
-            rollouts = evaluate_policy(
-                evaluation_env, _act(model), config.eval_episodes, seed=config.seed + 10_000
-            )
-            evaluation = summarise(rollouts, mass, band, duration)
+            evaluation = evaluate(config.eval_episodes, config.seed + 10_000)
             rank = selection_rank(evaluation)
             if rank > self.best:
                 self.best = rank
                 model.save(run / RunDir.SB3_BEST_POLICY)
+            self.candidates.offer(rank, self.num_timesteps, _parameters)
             now = time.perf_counter()
             episodes = [info["r"] for info in model.ep_info_buffer]
             self.row = {
@@ -108,10 +114,26 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
             self.last_time = now
             run.append_progress(self.row)
 
+    def evaluate(episodes: int, seed: int) -> dict[str, Any]:
+        rollouts = evaluate_policy(evaluation_env, _act(model), episodes, seed=seed)
+        return summarise(rollouts, mass, band, duration)
+
+    def _parameters() -> dict[str, torch.Tensor]:
+        return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
+
+    def again(parameters: dict[str, torch.Tensor]) -> dict[str, Any]:
+        model.policy.load_state_dict(parameters)
+        return evaluate(config.select_starts, config.seed + 20_000)
+
     callback = Evaluate()
     try:
         model.learn(config.steps, callback=callback)
         model.save(run / RunDir.SB3_POLICY)
+        selected = callback.candidates.select(again)  # the trainer's final selection
+        if selected is not None:
+            model.policy.load_state_dict(selected[0])
+            model.save(run / RunDir.SB3_BEST_POLICY)
+            run.write_selection(selected[1])
     finally:
         env.close()
         evaluation_env.close()

@@ -36,6 +36,7 @@ from controllers.schedules import Schedule, make_schedule
 from rl.learning.config import TrainConfig, env_description, make_env
 from rl.learning.ddpg import DDPG, DDPGBatch
 from rl.learning.evaluation import (
+    Candidates,
     Rollout,
     evaluate_policy,
     make_evaluation_env,
@@ -85,6 +86,8 @@ class Trainer:
         self.wall_time = 0.0
         self.best: tuple[float, ...] = (-np.inf,)
         """(success rate, band criteria met, median distance) of the best policy so far."""
+        self.candidates = Candidates(c.select_top)
+        """The best iterations' policies (agent states) for the final selection."""
         self.buffer_emptied = False
         """Whether the replay buffer was emptied when the help reached 0 (`TrainConfig.refill`)."""
         self.obs, _ = self.env.reset(seed=c.seed)
@@ -176,15 +179,43 @@ class Trainer:
         if rank > self.best:
             self.best = rank
             self.agent.save(self.run_dir.policy_path(best=True))
+        self.candidates.offer(rank, self.step, lambda: self.agent.state_dict(include_buffer=False))
         self.run_dir.append_progress(row)
         self.run_dir.write_schedule_log(record.to_dict() for record in self.schedule.log)
         self._log_scalars(row)
         return row
 
-    def evaluate(self, assistance: np.ndarray | None, episodes: int | None = None) -> dict:
-        """Deterministic rollouts on the evaluation environment, unassisted unless
-        `assistance` (an x) is given."""
+    def select_best(self) -> None:
+        """The final selection (`TrainConfig.select_top`): each candidate evaluated unassisted
+        from `select_starts` starts of their own; the best saved as best_policy.pt, and the
+        evaluations as selection.json."""
         c = self.config
+        selected = self.candidates.select(
+            lambda state: self.evaluate(None, c.select_starts, self._agent(state), c.seed + 20_000)
+        )
+        if selected is not None:
+            self._agent(selected[0]).save(self.run_dir.policy_path(best=True))
+            self.run_dir.write_selection(selected[1])
+
+    def _agent(self, state: dict[str, Any]) -> DDPG:
+        """An agent of this run's learner in `state` (a candidate's)."""
+        spaces = (self.env.observation_space, self.env.action_space)
+        agent = DDPG(spaces, self.config.ddpg, self.config.seed)
+        agent.load_state_dict(state)
+        return agent
+
+    def evaluate(
+        self,
+        assistance: np.ndarray | None,
+        episodes: int | None = None,
+        agent: DDPG | None = None,
+        seed: int | None = None,
+    ) -> dict:
+        """Deterministic rollouts of the agent (by default the one training) on the evaluation
+        environment, unassisted unless `assistance` (an x) is given, from the iterations'
+        starts unless `seed` gives others."""
+        c = self.config
+        agent = agent or self.agent
         env = self.eval_env.unwrapped
         if assistance is not None and self.parent is not None:
             helper = copy.deepcopy(self.parent)  # its own state, beside the training env's
@@ -193,7 +224,10 @@ class Trainer:
         else:
             env.set_assistance(None)
         rollouts: list[Rollout] = evaluate_policy(
-            self.eval_env, self._policy, episodes or c.eval_episodes, seed=c.seed + 10_000
+            self.eval_env,
+            lambda obs: agent.predict(obs)[0],
+            episodes or c.eval_episodes,
+            seed=c.seed + 10_000 if seed is None else seed,
         )
         band = c.profile().gait_band
         return summarise(rollouts, self.mass, band, self.eval_env.unwrapped.episode_duration)
@@ -201,9 +235,6 @@ class Trainer:
     def _trial(self, x: np.ndarray) -> float:
         """The curriculum's evaluate(x): mean return of rollouts at assistance x."""
         return float(self.evaluate(x, self.config.trial_episodes)["return"])
-
-    def _policy(self, obs: np.ndarray) -> np.ndarray:
-        return self.agent.predict(obs)[0]
 
     # -- files -------------------------------------------------------------------------------
 
@@ -234,6 +265,7 @@ class Trainer:
                     "best": [float(v) for v in self.best],
                     "buffer_emptied": self.buffer_emptied,
                 },
+                "candidates": self.candidates.state_dict(),
             }
         )
 
@@ -267,6 +299,8 @@ class Trainer:
         trainer.iteration_returns = list(counters["iteration_returns"])
         trainer.best = tuple(counters["best"])
         trainer.buffer_emptied = counters["buffer_emptied"]
+        # none in a checkpoint from before the final selection
+        trainer.candidates = Candidates(config.select_top, state.get("candidates", []))
         run_dir.truncate_progress(trainer.step)
         return trainer
 
@@ -347,6 +381,7 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
                     t.save_checkpoint()
     for t in trainers:
         t.agent.save(t.run_dir.policy_path())
+        t.select_best()
     return last
 
 
