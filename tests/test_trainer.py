@@ -200,7 +200,7 @@ def test_train_command_passes_its_options(tmp_path, capsys):
     argv = ["train", "--steps", "300", "--eval-every", "300", "--net", "16,16", "--td3"]
     argv += ["--schedule", "linear", "--withdraw-steps", "200", "--refill", "50"]
     argv += ["--x0", "1,0.5", "--schedule-param", "decay_steps=400"]
-    argv += ["--distance-reward", "progress"]
+    argv += ["--distance-reward", "progress", "--select-top", "2"]
     assert guidewalk.main([*argv, "--out", str(tmp_path), "--no-progress", "--json"]) == 0
     last = json.loads(capsys.readouterr().out)
     assert last["step"] == 300
@@ -208,7 +208,7 @@ def test_train_command_passes_its_options(tmp_path, capsys):
     config = json.loads((tmp_path / "config.json").read_text())
     assert (config["withdraw_steps"], config["refill"]) == (200, 50)
     assert config["x0"] == [1.0, 0.5] and config["schedule_params"] == {"decay_steps": 400}
-    assert config["distance_reward"] == "progress"
+    assert config["distance_reward"] == "progress" and config["select_top"] == 2
     assert config["ddpg"]["twin_critics"] and config["ddpg"]["policy_delay"] == 2
     assert config["ddpg"]["hidden"] == [16, 16]
 

@@ -409,6 +409,7 @@ _TRAIN_FIELDS = (
     "seed",
     "eval_every",
     "checkpoint_every",
+    "select_top",
 )
 """`train` options that set the TrainConfig field of their name."""
 
@@ -549,6 +550,14 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         "accrues (default: the robot's profile, rl.profiles)",
     )
     parser.add_argument(
+        "--select-top",
+        type=int,
+        metavar="K",
+        help="when training ends, evaluate the policies of the K best evaluations again from "
+        "20 other starts and keep the best of those as best_policy.pt; 0 keeps the best "
+        "evaluation's (default: 5)",
+    )
+    parser.add_argument(
         "--mirror",
         action=argparse.BooleanOptionalAction,
         help="add each transition's left-right mirror image to the replay buffer (default: "
@@ -618,6 +627,7 @@ def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
         withdraw_steps=args.withdraw_steps,
         distance_reward=args.distance_reward,
         mirror=args.mirror,
+        **({} if args.select_top is None else {"select_top": args.select_top}),
         **_profile_overrides(args, TrainConfig(robot=fields["robot"])),
         ddpg=_ddpg(args, fields["robot"]),
         **fields,

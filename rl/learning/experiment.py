@@ -107,6 +107,11 @@ evaluate DIR --best` (its default start seed), the same for every model and seed
 table's figures are what `evaluate` prints and the models are compared on common starts."""
 
 
+RESUMABLE = ("steps", "select_top")
+"""Fields in which a held run may differ from the experiment's: a resume extends the budget,
+and the final selection happens when a run ends (a finished run keeps its best policy)."""
+
+
 class ExperimentResumeError(ValueError):
     """Runs in an experiment's folder that `resume` cannot continue."""
 
@@ -114,7 +119,7 @@ class ExperimentResumeError(ValueError):
 def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> bool:
     """Whether the folder `out` holds this model's runs of `seeds` to continue (True) or none
     of them (False); ExperimentResumeError if it holds some only, or a run whose configuration
-    is not `config` with its seed (the budget may differ: resuming extends it)."""
+    is not `config` with its seed (but for `RESUMABLE` fields)."""
     folders = [RunDir(RunDir.seed_folder(out, seed)) for seed in seeds]
     held = [folder.holds_run() for folder in folders]
     if not any(held):
@@ -133,7 +138,7 @@ def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> bool:
             )
         wanted = replace(config, seed=seed).resolved().to_dict()
         stored = TrainConfig.from_dict(folder.read_config()).to_dict()
-        differ = sorted(k for k in wanted if k != "steps" and wanted[k] != stored.get(k))
+        differ = sorted(k for k in wanted if k not in RESUMABLE and wanted[k] != stored.get(k))
         if differ:
             raise ExperimentResumeError(
                 f"{folder.path} holds a run of another configuration (differs in "
