@@ -243,6 +243,32 @@ def test_the_mirror_loss_makes_the_policy_symmetric(kernels):
 
 
 @pytest.mark.parametrize("kernels", [True, False])
+def test_a_mirror_loss_waits_for_its_start(kernels):
+    obs = torch.from_numpy(np.random.default_rng(2).standard_normal((256, OBS_DIM))).float()
+    agents = []
+    for weight, start in ((0.0, 0), (4.0, 120), (4.0, 0)):
+        config = DDPGConfig(
+            **SMALL, final_init=None, kernels=kernels, mirror_loss=weight, mirror_loss_start=start
+        )
+        agents.append(DDPG(SPACES, config, seed=0, mirror=MIRROR))
+        fill(agents[-1], 60)
+        for _ in range(100):
+            agents[-1].update()
+    without, waiting, from_start = agents
+    # until its start the delayed loss trains as none, bit for bit
+    assert all(map(torch.equal, parameters(waiting), parameters(without)))
+    assert waiting.mirror_weight == 0.0 and from_start.mirror_weight == 4.0
+    fill(waiting, 60)  # past its start at 120 transitions
+    before = float(mirror_error(waiting.actor, obs).detach())
+    for _ in range(300):
+        waiting.update()
+    assert waiting.mirror_weight == 4.0
+    assert float(mirror_error(waiting.actor, obs).detach()) < 0.2 * before
+    with pytest.raises(ValueError, match="mirror_loss_start"):
+        DDPGConfig(mirror_loss_start=-1)
+
+
+@pytest.mark.parametrize("kernels", [True, False])
 def test_a_mirror_loss_policy_loads_to_act_but_learns_only_with_mirror_maps(kernels, tmp_path):
     config = DDPGConfig(**SMALL, mirror_loss=1.0, kernels=kernels)
     trained = DDPG(SPACES, config, seed=0, mirror=MIRROR)

@@ -279,9 +279,10 @@ def test_the_profile_chooses_the_learner_and_the_options_override_it(tmp_path, c
     td3 = default_learner("infant", td3=True, hidden=(16, 16))
     assert td3.twin_critics and td3.gaussian_sigma == 0.05 and td3.hidden == (16, 16)
     argv = ["train", "--robot", "infant-planar", "--steps", "100", "--eval-every", "100"]
-    argv += ["--mirror-loss", "1", "--out", str(tmp_path), "--no-progress", "--json"]
-    assert guidewalk.main(argv) == 0
-    assert json.loads((tmp_path / "config.json").read_text())["ddpg"]["mirror_loss"] == 1.0
+    argv += ["--mirror-loss", "1", "--mirror-loss-start", "50"]
+    assert guidewalk.main([*argv, "--out", str(tmp_path), "--no-progress", "--json"]) == 0
+    ddpg = json.loads((tmp_path / "config.json").read_text())["ddpg"]
+    assert (ddpg["mirror_loss"], ddpg["mirror_loss_start"]) == (1.0, 50)
 
 
 def test_bad_configuration():

@@ -438,7 +438,14 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     given = {name: getattr(args, name) for name in _TRAIN_FIELDS if getattr(args, name) is not None}
     if args.schedule_param is not None:
         given["schedule_params"] = dict(args.schedule_param)
-    learner = (args.net, args.learning_starts, args.final_init, args.mirror_loss, args.noise)
+    learner = (
+        args.net,
+        args.learning_starts,
+        args.final_init,
+        args.mirror_loss,
+        args.mirror_loss_start,
+        args.noise,
+    )
     if args.config is None:
         defaults = {k: v for k, v in _DEFAULTS.items() if k in _TRAIN_FIELDS and v is not None}
         fields = {**defaults, **given}
@@ -615,6 +622,13 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         "|mu(s) - M mu(M s)|^2 (they use 4; 0: off; default: the robot's profile, rl.profiles); "
         "needs a robot with mirror maps",
     )
+    parser.add_argument(
+        "--mirror-loss-start",
+        type=int,
+        metavar="STEPS",
+        help="environment steps before which the mirror loss is off, so that a seed finds a "
+        "gait first (default: 0)",
+    )
 
 
 def _learner_config(args: argparse.Namespace, **fields: Any) -> TrainConfig:
@@ -648,6 +662,8 @@ def _ddpg(args: argparse.Namespace, robot: str) -> DDPGConfig:
         options["final_init"] = None if args.final_init == "fan-in" else 3e-3
     if args.mirror_loss is not None:
         options["mirror_loss"] = args.mirror_loss
+    if args.mirror_loss_start is not None:
+        options["mirror_loss_start"] = args.mirror_loss_start
     if args.noise is not None:
         options["gaussian_sigma"] = args.noise
     return default_learner(robot, args.td3, **options)

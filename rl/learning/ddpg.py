@@ -137,6 +137,10 @@ class DDPGConfig:
     w mean_batch |mu(s) - M_a mu(M_s s)|^2 with the environment's left-right mirror maps
     (`rl.envs.mirror`): it asks the policy itself to be symmetric, where mirrored transitions
     in the buffer only give the critic both sides. They use w = 4; 0 turns it off."""
+    mirror_loss_start: int = 0
+    """Environment steps before which the mirror loss is off: a learner may find a gait first
+    and be made symmetric then (with the loss from the start, 3 of 5 infant seeds never
+    walked; infant_planar.md, "Against the bounce")."""
     kernels: bool = True
     """Hand-written kernels (`rl.learning.ddpg_kernels`) for the update and `act`; False runs
     the same update with torch autograd and torch.optim.Adam (the same Adam: eps after the
@@ -157,6 +161,8 @@ class DDPGConfig:
             raise ValueError(f'noise must be "gaussian" or "ou", got {self.noise!r}')
         if not (math.isfinite(self.mirror_loss) and self.mirror_loss >= 0.0):
             raise ValueError(f"mirror_loss must be >= 0 and finite, got {self.mirror_loss}")
+        if self.mirror_loss_start < 0:
+            raise ValueError(f"mirror_loss_start must be >= 0, got {self.mirror_loss_start}")
 
     @classmethod
     def td3(cls, **overrides: Any) -> DDPGConfig:
@@ -504,6 +510,12 @@ class DDPG:
                 losses = self.update()
         return losses
 
+    @property
+    def mirror_weight(self) -> float:
+        """The mirror loss's weight now: `mirror_loss` from `mirror_loss_start` steps on."""
+        c = self.config
+        return c.mirror_loss if self.num_timesteps >= c.mirror_loss_start else 0.0
+
     def updates_due(self) -> bool:
         """Whether gradient steps are due after the last `store`: from `learning_starts` on,
         every `train_freq` transitions."""
@@ -568,11 +580,11 @@ class DDPG:
         mirror-symmetry loss; returns that loss."""
         actions = self.actor(obs)
         loss = -self.critic[0](obs, actions).mean()
-        if self.mirror is not None:
+        if self.mirror is not None and self.mirror_weight:
             m = self.mirror
             images = self.actor(obs[:, m.obs_perm] * torch.from_numpy(m.obs_sign))
             mirrored = images[:, m.act_perm] * torch.from_numpy(m.act_sign)
-            loss = loss + self.config.mirror_loss * (actions - mirrored).square().sum(1).mean()
+            loss = loss + self.mirror_weight * (actions - mirrored).square().sum(1).mean()
         self.actor_optimizer.zero_grad()
         loss.backward()  # the critic's gradients too: its zero_grad clears them
         self.actor_optimizer.step()

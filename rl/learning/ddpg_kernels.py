@@ -325,6 +325,7 @@ class KernelSteps:
             self._grad_images = torch.zeros(k, batch, act_dim)
             self._actor_grads = [*self.actor.weight_grads, *self.actor.bias_grads]
             self._mirror_grads = [torch.zeros_like(g) for g in self._actor_grads]
+            self._mirror_weights = torch.zeros(k, 1, 1)
         self.batch = tuple(torch.zeros(k, batch, n) for n in (obs_dim, act_dim, 1, obs_dim, 1))
         """(obs, actions, rewards, next_obs, nonterminal) of every agent's minibatch."""
         self._rows = [tuple(t[i] for t in self.batch) for i in range(k)]
@@ -422,9 +423,11 @@ class KernelSteps:
         actions = self._actor_pass.forward(obs)
         loss = -q.forward(obs, actions).mean((1, 2))
         dq_da = q.backward(self._grad_q.fill_(-batch), param_grads=False, extra_grad=True)
-        if self.mirror is None:
+        weights = [self.agents[i].mirror_weight for i in range(len(self.agents))]
+        if self.mirror is None or not any(weights):
             self._actor_pass.backward(dq_da)
         else:
+            self._mirror_weights[:, 0, 0] = torch.tensor(weights)
             loss += self._mirror_backward(obs, actions, dq_da)
         self._step(self.actor_optimizer, "actor_optimizer", due, together)
         return list(loss.unbind())
@@ -435,13 +438,13 @@ class KernelSteps:
         the mirrored minibatch's pass writes its part, the minibatch's pass then overwrites
         the gradients with its own, and the first part is added back."""
         obs_perm, obs_sign, act_perm, act_sign = self._mirror_maps
-        weight = self.config.mirror_loss
+        weight = self._mirror_weights  # [K, 1, 1]: each agent's `mirror_weight`
         images = self._mirror_pass.forward(obs[:, :, obs_perm] * obs_sign)
         diff = actions - images[:, :, act_perm] * act_sign
-        scale = 2.0 * weight / self.config.batch_size
+        scale = weight * (2.0 / self.config.batch_size)
         self._grad_images[:, :, act_perm] = diff * act_sign * -scale
         self._mirror_pass.backward(self._grad_images)
         torch._foreach_copy_(self._mirror_grads, self._actor_grads)
-        self._actor_pass.backward(dq_da.add_(diff, alpha=scale))
+        self._actor_pass.backward(dq_da.add_(diff * scale))
         torch._foreach_add_(self._actor_grads, self._mirror_grads)
-        return weight * diff.square().sum(2).mean(1)
+        return weight[:, 0, 0] * diff.square().sum(2).mean(1)
