@@ -70,6 +70,23 @@ def test_each_seed_of_a_batch_is_its_solo_run(tmp_path):
         assert rows(batch) == rows(tmp_path / f"solo{seed}")
 
 
+def test_seeds_split_over_processes_train_as_one_batch(tmp_path, capsys):
+    config = tiny(600, schedule="linear")
+    one = train_seeds(config, [0, 1, 2], tmp_path / "one", progress=False)
+    split = train_seeds(config, [0, 1, 2], tmp_path / "two", progress=False, workers=2)
+    assert list(split) == [0, 1, 2] and split.keys() == one.keys()
+    for seed in (0, 1, 2):
+        ours, theirs = (RunDir.seed_folder(tmp_path / name, seed) for name in ("two", "one"))
+        assert rows(ours) == rows(theirs)
+    with pytest.raises(RunExistsError):  # refused in the parent, before any process starts
+        train_seeds(config, [0, 1], tmp_path / "two", progress=False, workers=2)
+    argv = ["train", "--steps", "300", "--workers", "2", "--out", str(tmp_path / "solo")]
+    assert guidewalk.main(argv) == 2
+    assert "give --seeds" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="workers"):
+        train_seeds(config, [0, 1], tmp_path / "none", workers=0)
+
+
 def test_a_batch_resumes_exactly(tmp_path):
     # the help is gone at 300 steps: each seed's buffer is emptied and refilled
     options = {"schedule": "linear", "withdraw_steps": 300, "refill": 100}

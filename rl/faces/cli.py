@@ -106,6 +106,13 @@ def register(
         help="train several seeds at once: N (0..N-1), A-B, or a comma list such as 0,2,5; "
         "seed S's run goes to --out/seed<S>/ (--resume continues them all)",
     )
+    train.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="with --seeds: processes to split the seeds over, one batch each (a batch trains "
+        "on one core; default: 1, one batch)",
+    )
     _option(train, "--eval-every", 5_000, type=int)
     _option(train, "--checkpoint-every", 20_000, type=int)
     _add_learner_options(train)
@@ -508,6 +515,7 @@ def _train(args: argparse.Namespace) -> dict[str, Any]:
             resume=args.resume,
             progress=not args.no_progress,
             overwrite=args.overwrite,
+            workers=args.workers,
         )
         return {
             "out": str(args.out),
@@ -516,6 +524,8 @@ def _train(args: argparse.Namespace) -> dict[str, Any]:
                 for seed, last in runs.items()
             ],
         }
+    if args.workers != 1:
+        raise ValueError("--workers splits --seeds over processes: give --seeds")
     config = _train_config(args)
     last = train(
         config,

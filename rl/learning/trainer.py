@@ -22,6 +22,7 @@ import re
 import time
 import warnings
 from collections.abc import Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -422,12 +423,28 @@ def train_seeds(
     resume: bool = False,
     progress: bool = True,
     overwrite: bool = False,
+    workers: int = 1,
 ) -> dict[int, dict[str, Any]]:
     """`train` for each of `seeds` at once, in one batch (`run_batch`): seed S's run in
     out/seed<S> (`RunDir.seed_folder`). With `resume`, each continues from its checkpoint to
     `config.steps`; a new batch refuses, before writing anything, if a folder holds a run,
-    unless `overwrite`. Returns each seed's last evaluation row."""
+    unless `overwrite`. `workers` > 1 splits the seeds into that many batches, each in a
+    process of its own: one batch trains on one core. Returns each seed's last evaluation
+    row."""
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
     folders = [RunDir.seed_folder(out, seed) for seed in seeds]
+    if workers > 1 and len(seeds) > 1:
+        if not resume:
+            RunDir.create_all(folders, overwrite)  # refuses before any process starts
+        groups = [tuple(seeds[i::workers]) for i in range(min(workers, len(seeds)))]
+        with ProcessPoolExecutor(max_workers=len(groups)) as pool:
+            futures = [
+                pool.submit(train_seeds, config, group, out, resume, False) for group in groups
+            ]
+            _follow(futures, folders, len(seeds) * config.steps, progress)
+            last = {seed: row for future in futures for seed, row in future.result().items()}
+        return {seed: last[seed] for seed in seeds}
     if resume:
         trainers = [Trainer.resume(folder, steps=config.steps) for folder in folders]
     else:
@@ -437,6 +454,21 @@ def train_seeds(
             for seed, run_dir in zip(seeds, run_dirs, strict=True)
         ]
     return dict(zip(seeds, run_batch(trainers, progress), strict=True))
+
+
+def _follow(futures: Sequence[Future], folders: Sequence[Path], total: int, show: bool) -> None:
+    """A progress bar over the runs in `folders`, from their progress.csv, until `futures`
+    are done."""
+
+    def steps() -> int:
+        runs = [RunDir(folder) for folder in folders]
+        logged = [run.read_progress() for run in runs if (run / RunDir.PROGRESS).exists()]
+        return sum(int(rows[-1]["step"]) for rows in logged if rows)
+
+    with tqdm(total=total, disable=not show, unit="step", dynamic_ncols=True) as bar:
+        while wait(futures, timeout=5.0).not_done:
+            bar.update(steps() - bar.n)
+        bar.update(steps() - bar.n)
 
 
 def train(
