@@ -62,15 +62,22 @@ def test_walking_counts_only_evaluations_without_a_fall(tmp_path):
     assert steps.tolist() == [5000, 10000, 15000, 20000] and so_far.tolist() == [0, 4, 7.7, 7.7]
 
 
-def test_the_table_counts_the_seeds_in_the_band(tmp_path):
+def test_the_table_counts_the_seeds_in_the_band_and_when_they_reached_it(tmp_path):
     metrics = dict.fromkeys(TABLE_METRICS, 1.0)
     results = {("or", seed): {**metrics, "in_band": seed != 1} for seed in range(3)}
-    for seed in range(3):
+    logs = {  # criteria failed per evaluation; seed 2's run is from before the column
+        0: "step,eval_distance,eval_fell,eval_band_failed\n5000,8.0,0,2\n10000,8.0,0,0\n",
+        1: "step,eval_distance,eval_fell,eval_band_failed\n5000,8.0,0,1\n10000,8.0,0,1\n",
+        2: "step,eval_distance,eval_fell\n5000,8.0,0\n10000,8.0,0\n",
+    }
+    for seed, log in logs.items():
         folder = tmp_path / "or" / f"seed{seed}"
         folder.mkdir(parents=True)
-        (folder / "progress.csv").write_text("step,eval_distance,eval_fell\n5000,8.0,0\n")
+        (folder / "progress.csv").write_text(log)
     summary = summarise_experiment(tmp_path, ["or"], 3, "compass", None, results)
-    assert summary["table"]["or"]["seeds_in_band"] == 2
+    row = summary["table"]["or"]
+    assert row["seeds_in_band"] == 2 and row["seeds_reaching_band"] == 1
+    assert row["steps_to_band"]["median"] == 10000 and row["steps_to_band"]["n"] == 1
     assert "| or | 3 | 2 of 3 |" in (tmp_path / "table.md").read_text()
 
 

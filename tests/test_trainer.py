@@ -53,6 +53,7 @@ def test_run_writes_curve_checkpoint_policy_and_tensorboard(finished):
     curve = rows(finished / "progress.csv")
     assert [int(r["step"]) for r in curve] == [300, 600, 900, 1200]
     assert {"step", "eval_return", "eval_distance", "assistance"} <= set(curve[0])
+    assert all(r["eval_band_failed"].isdigit() for r in curve)  # the compass's band's criteria
     # linear decay over 80 % of 1200 steps: x = 1 - step / 960 per component
     assert float(curve[1]["assistance"]) == pytest.approx(2**0.5 * (1 - 600 / 960), rel=1e-9)
     assert float(curve[-1]["assistance"]) == 0.0

@@ -62,6 +62,7 @@ __all__ = [
     "evaluate_run",
     "evaluate_seeds",
     "gait_figures",
+    "progress_columns",
     "rollout",
     "selection_rank",
     "summarise",
@@ -348,6 +349,18 @@ class Candidates:
 
 def _rank_step(candidate: Mapping[str, Any]) -> tuple[tuple[float, ...], int]:
     return candidate["rank"], candidate["step"]
+
+
+def progress_columns(summary: dict[str, Any]) -> dict[str, Any]:
+    """An iteration's evaluation as progress.csv's columns; eval_band_failed counts the gait
+    band's criteria it fails (0: in the band; empty for a robot without a band)."""
+    return {
+        "eval_return": summary["return"],
+        "eval_distance": summary["distance_10s"],
+        "eval_fell": summary["falls"],
+        "eval_success": summary["success_rate"],
+        "eval_band_failed": len(summary["failed"]) if "failed" in summary else "",
+    }
 
 
 def selection_rank(summary: dict[str, Any]) -> tuple[float, ...]:

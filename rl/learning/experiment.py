@@ -296,6 +296,16 @@ def walking_record(path: Path, threshold: float) -> tuple[float, float]:
     return (float(reached[0]) if reached.size else float("nan")), best
 
 
+def band_record(path: Path) -> float:
+    """The first step whose unassisted evaluation was in the robot's gait band (progress.csv's
+    eval_band_failed 0); NaN if none was, or for a run from before the column."""
+    with path.open(newline="") as handle:
+        for row in csv.DictReader(handle):
+            if row.get("eval_band_failed") == "0":
+                return float(row["step"])
+    return float("nan")
+
+
 def summarise_experiment(
     out: Path,
     models: Sequence[str],
@@ -321,9 +331,12 @@ def summarise_experiment(
         best[model] = [best_so_far(path) for path in progress]
         records = [walking_record(path, threshold) for path in progress]
         reached = [steps for steps, _ in records]
+        banded = [band_record(path) for path in progress]
         row: dict[str, Any] = {
             "steps_to_walk": describe(reached),
             "seeds_walking": int(np.isfinite(reached).sum()),
+            "steps_to_band": describe(banded),
+            "seeds_reaching_band": int(np.isfinite(banded).sum()),
             "seeds_in_band": int(sum(run["in_band"] for run in runs)),
             "best_distance": describe([best for _, best in records]),
         }
@@ -355,7 +368,7 @@ def summarise_experiment(
 def _write_tables(
     out: Path, table: dict[str, dict[str, Any]], threshold: float, seeds: int
 ) -> None:
-    columns = ["steps_to_walk", "best_distance", *TABLE_METRICS]
+    columns = ["steps_to_walk", "steps_to_band", "best_distance", *TABLE_METRICS]
     stats_ = ("median", "q25", "q75", "ci_low", "ci_high")
     with (out / "table.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
@@ -370,8 +383,10 @@ def _write_tables(
     lines = [
         f"Unassisted, 10-s episodes; walking = at least {threshold:g} m without a fall. Median "
         "[interquartile range] (bootstrap 95 % interval of the median) over the seeds; "
-        "steps_to_walk over the seeds that walked. steps_to_walk and best_distance (the "
-        "farthest 5-start evaluation without a fall) come from the learning curve; the other "
+        "steps_to_walk over the seeds that walked, steps_to_band over those whose 5-start "
+        "evaluation was once in the gait band (its criteria on those starts' medians; "
+        "- for runs from before it was logged). These and best_distance (the farthest "
+        "5-start evaluation without a fall) come from the learning curve; the other "
         "columns are medians over 20 perturbed starts of each seed's best policy (the final "
         "one where no evaluation kept one), and seeds in band counts the seeds whose best "
         "policy is in the robot's gait band. p (U) is the two-sided Mann-Whitney U p-value of p+or "

@@ -55,6 +55,7 @@ PROGRESS_FIELDS = (
     "eval_distance",
     "eval_fell",
     "eval_success",
+    "eval_band_failed",
     "assistance",
     "x",
     "train_return",

@@ -28,6 +28,7 @@ from rl.learning.evaluation import (
     Candidates,
     evaluate_policy,
     make_evaluation_env,
+    progress_columns,
     selection_rank,
     summarise,
 )
@@ -100,10 +101,7 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
             episodes = [info["r"] for info in model.ep_info_buffer]
             self.row = {
                 "step": self.num_timesteps,
-                "eval_return": evaluation["return"],
-                "eval_distance": evaluation["distance_10s"],
-                "eval_fell": evaluation["falls"],
-                "eval_success": evaluation["success_rate"],
+                **progress_columns(evaluation),
                 "assistance": 0.0,
                 "x": "0 0",
                 "train_return": float(np.mean(episodes)) if episodes else float("nan"),

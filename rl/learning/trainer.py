@@ -41,6 +41,7 @@ from rl.learning.evaluation import (
     Rollout,
     evaluate_policy,
     make_evaluation_env,
+    progress_columns,
     selection_rank,
     summarise,
 )
@@ -165,10 +166,7 @@ class Trainer:
             self.buffer_emptied = True
         row = {
             "step": self.step,
-            "eval_return": evaluation["return"],
-            "eval_distance": evaluation["distance_10s"],
-            "eval_fell": evaluation["falls"],
-            "eval_success": evaluation["success_rate"],
+            **progress_columns(evaluation),
             "assistance": float(np.linalg.norm(x)),
             "x": " ".join(f"{v:.6g}" for v in x),
             "train_return": train_return,
