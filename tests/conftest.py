@@ -3,6 +3,12 @@
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Tests assert behaviour, never time: Hypothesis's 200 ms deadline per example failed a property
+# test on a machine busy with training (404 ms).
+settings.register_profile("guidewalk", deadline=None)
+settings.load_profile("guidewalk")
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
