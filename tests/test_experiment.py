@@ -18,9 +18,9 @@ from rl.learning.experiment import (
     summarise_experiment,
     walking_record,
 )
-from rl.learning.run_dir import RunDir
+from rl.learning.run_dir import CheckpointError, RunDir
 from rl.learning.seed_stats import describe, mann_whitney
-from rl.learning.trainer import TrainConfig
+from rl.learning.trainer import TrainConfig, Trainer
 
 BASE = TrainConfig(
     robot="compass",
@@ -125,6 +125,8 @@ def test_sb3_is_a_fifth_row_whose_runs_read_as_any(tmp_path):
     again = run_experiment(base, 2, tmp_path, models=models, threshold=0.5, resume=True)
     assert again["table"]["sb3"]["distance_10s"] == row["distance_10s"]
     assert len(RunDir(run).read_progress()) == 3
+    with pytest.raises(CheckpointError, match="does not resume"):
+        Trainer.resume(run)
     (run / "policy.zip").unlink()
     with pytest.raises(ExperimentResumeError, match="unfinished SB3 run"):
         run_experiment(base, 2, tmp_path, models=models, resume=True)

@@ -275,6 +275,11 @@ class RunDir:
         corrupted file."""
         path = self.path / self.CHECKPOINT
         if not path.exists():
+            if self.is_sb3():
+                raise CheckpointError(
+                    f"{self.path} is a run of Stable-Baselines3's TD3, which keeps no "
+                    "checkpoint: it does not resume"
+                )
             if (self.path / self.OLD_CHECKPOINT).exists():
                 raise CheckpointError(
                     f"{self.path / self.OLD_CHECKPOINT} has checkpoint format 1 (a pickle of "
