@@ -96,7 +96,7 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
             if rank > self.best:
                 self.best = rank
                 model.save(run / RunDir.SB3_BEST_POLICY)
-            self.candidates.offer(rank, self.num_timesteps, _parameters)
+            self.candidates.offer(rank, self.num_timesteps, snapshot)
             now = time.perf_counter()
             episodes = [info["r"] for info in model.ep_info_buffer]
             self.row = {
@@ -116,7 +116,7 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
         rollouts = evaluate_policy(evaluation_env, _act(model), episodes, seed=seed)
         return summarise(rollouts, mass, band, duration)
 
-    def _parameters() -> dict[str, torch.Tensor]:
+    def snapshot() -> dict[str, torch.Tensor]:
         return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
 
     def again(parameters: dict[str, torch.Tensor]) -> dict[str, Any]:
