@@ -423,8 +423,8 @@ class KernelSteps:
         actions = self._actor_pass.forward(obs)
         loss = -q.forward(obs, actions).mean((1, 2))
         dq_da = q.backward(self._grad_q.fill_(-batch), param_grads=False, extra_grad=True)
-        weights = [self.agents[i].mirror_weight for i in range(len(self.agents))]
-        if self.mirror is None or not any(weights):
+        weights = [] if self.mirror is None else [a.mirror_weight for a in self.agents]
+        if not any(weights):
             self._actor_pass.backward(dq_da)
         else:
             self._mirror_weights[:, 0, 0] = torch.tensor(weights)

@@ -182,16 +182,20 @@ class RunDir:
         return config.exists() and self.read_config().get("learner") == self.SB3_LEARNER
 
     def policy_path(self, best: bool = False) -> Path:
-        if self.is_sb3():
+        return self._policy_path(best, self.is_sb3())
+
+    def _policy_path(self, best: bool, sb3: bool) -> Path:
+        if sb3:
             return self.path / (self.SB3_BEST_POLICY if best else self.SB3_POLICY)
         return self.path / (self.BEST_POLICY if best else self.POLICY)
 
     def load_policy(self, best: bool = False) -> tuple[DDPG | SB3Policy, TrainConfig]:
         """The trained agent (the final policy, or with `best` the best one) and the run's
         configuration; an SB3 run's policy behind the same `predict`."""
-        config = TrainConfig.from_dict(self.read_config())
-        path = self.policy_path(best)
-        if best and not path.exists() and self.policy_path().exists():
+        data = self.read_config()  # read once: it also says which learner's files to load
+        config, sb3 = TrainConfig.from_dict(data), data.get("learner") == self.SB3_LEARNER
+        path = self._policy_path(best, sb3)
+        if best and not path.exists() and self._policy_path(False, sb3).exists():
             raise FileNotFoundError(
                 f"{path} not found: no evaluation of {self.path} kept a best policy (each fell "
                 "from every start); its final policy is there without --best"
@@ -199,7 +203,7 @@ class RunDir:
         if not path.exists():
             raise FileNotFoundError(f"{path} not found: is {self.path} a finished guidewalk run?")
         try:
-            agent = SB3Policy(path) if self.is_sb3() else DDPG.load(path)
+            agent = SB3Policy(path) if sb3 else DDPG.load(path)
         except Exception as exc:
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise CheckpointError(f"{path} cannot be loaded ({reason})") from None
