@@ -13,10 +13,9 @@ from rl.learning.experiment import (
     MODELS,
     TABLE_METRICS,
     ExperimentResumeError,
-    best_so_far,
+    LearningCurve,
     run_experiment,
     summarise_experiment,
-    walking_record,
 )
 from rl.learning.run_dir import CheckpointError, RunDir
 from rl.learning.seed_stats import describe, mann_whitney
@@ -55,10 +54,12 @@ def test_walking_counts_only_evaluations_without_a_fall(tmp_path):
     progress.write_text(
         "step,eval_distance,eval_fell\n5000,8.0,1\n10000,4.0,0\n15000,7.7,0\n20000,9.0,1\n"
     )
-    assert walking_record(progress, 7.65) == (15000.0, 7.7)
-    steps, best = walking_record(progress, 8.0)
+    log = LearningCurve.read(progress)
+    assert log.walking_record(7.65) == (15000.0, 7.7)
+    steps, best = log.walking_record(8.0)
     assert math.isnan(steps) and best == 7.7
-    steps, so_far = best_so_far(progress)
+    assert math.isnan(log.first_in_band())  # a log from before the band column
+    steps, so_far = log.best_so_far()
     assert steps.tolist() == [5000, 10000, 15000, 20000] and so_far.tolist() == [0, 4, 7.7, 7.7]
 
 

@@ -115,6 +115,10 @@ def test_best_policy_is_kept_only_for_a_walk_without_a_fall(finished):
             evaluate_run(finished, episodes=1, best=True)
 
 
+def _not_json(constant: str) -> None:
+    raise ValueError(f"{constant} is not JSON")
+
+
 def test_the_final_selection_keeps_the_candidate_that_holds_from_more_starts(tmp_path):
     config = tiny(300, robot="infant", select_top=2, select_starts=2)
     trainer = Trainer(config, tmp_path)
@@ -140,11 +144,12 @@ def test_the_final_selection_keeps_the_candidate_that_holds_from_more_starts(tmp
         (300, (0.0, -6, 0.0)),
     ]
     trainer.select_best()
-    records = json.loads((tmp_path / "selection.json").read_text())
-    assert [(r["step"], r["rank"][0], r.get("chosen", False)) for r in records] == [
-        (600, -np.inf, False),  # fell from both of the selection's starts
-        (300, 0.0, True),
+    records = json.loads((tmp_path / "selection.json").read_text(), parse_constant=_not_json)
+    assert [(r["step"], r["rank"], r.get("chosen", False)) for r in records] == [
+        (600, None, False),  # fell from both of the selection's starts
+        (300, records[1]["rank"], True),
     ]
+    assert records[1]["rank"][0] == 0.0
     again = evaluate_run(tmp_path, episodes=2, seed=config.seed + 20_000, best=True)
     assert again["falls"] == 0 and again["distance_10s"] == records[1]["distance_10s"]
 

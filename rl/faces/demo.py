@@ -9,7 +9,7 @@ from typing import Any
 
 from rl.learning.config import TrainConfig
 from rl.learning.evaluation import evaluate_run
-from rl.learning.experiment import plot_learning_curves, read_curve, walking_record
+from rl.learning.experiment import LearningCurve, plot_learning_curves
 from rl.learning.run_dir import RunDir
 from rl.learning.trainer import train
 from rl.profiles import profile
@@ -39,10 +39,9 @@ def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = Tr
     has_best = RunDir(run).policy_path(best=True).exists()  # absent if every evaluation fell
     best = evaluate_run(run, episodes=EPISODES, seed=seed, best=True) if has_best else None
     threshold = profile("compass").walking_threshold
-    reached, _ = walking_record(run / RunDir.PROGRESS, threshold)
-    curve = plot_learning_curves(
-        {"p+or": [read_curve(run / "progress.csv")]}, out / "learning_curve.png"
-    )
+    log = LearningCurve.read(run / RunDir.PROGRESS)
+    reached, _ = log.walking_record(threshold)
+    curve = plot_learning_curves({"p+or": [log.curve()]}, out / "learning_curve.png")
     return {
         "analysis": analysis,
         "training": {

@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rl.faces.replay import Replay, run_replay
-from rl.learning.experiment import plot_learning_curves, read_curve
+from rl.learning.experiment import LearningCurve, plot_learning_curves
 from toolbox.plots import plot_footfalls, plot_orthant_timeline, plot_phase_portrait
 
 __all__ = ["plot_assistance_schedule", "read_schedule", "write_run_figures"]
@@ -72,7 +72,7 @@ def write_run_figures(
         raise FileNotFoundError(f"{progress} not found: is {run_dir} a guidewalk training run?")
     figures = {
         "learning_curve": plot_learning_curves(
-            {run_dir.name: [read_curve(progress)]}, out / "learning_curve.png"
+            {run_dir.name: [LearningCurve.read(progress).curve()]}, out / "learning_curve.png"
         ),
         "assistance_schedule": _save(
             plot_assistance_schedule(*read_schedule(progress)), out / "assistance_schedule.png"

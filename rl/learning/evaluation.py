@@ -320,7 +320,8 @@ class Candidates:
     def select(self, evaluate: Callable[[Any], dict[str, Any]]) -> tuple[Any, list[dict]] | None:
         """`evaluate(state)` (a `summarise` result) of each kept policy: the state of the best
         by `selection_rank` (the later step on a tie) and a record of each, the chosen one
-        marked (selection.json); None if none is kept."""
+        marked (selection.json; a rank of None: fell from every start); None if none is
+        kept."""
         chosen, records = None, []
         for candidate in self.kept:
             again = evaluate(candidate["state"])
@@ -329,7 +330,7 @@ class Candidates:
                 {
                     "step": candidate["step"],
                     "iteration_rank": list(candidate["rank"]),
-                    "rank": list(rank),
+                    "rank": None if rank == (-math.inf,) else list(rank),  # JSON has no -inf
                     "success_rate": again["success_rate"],
                     "distance_10s": again["distance_10s"],
                     "failed": again.get("failed", []),
@@ -455,14 +456,18 @@ def evaluate_seeds(
     best: bool = False,
     push: float = 0.0,
     progress: Callable[[str], None] | None = None,
+    seeds: Sequence[int] | None = None,
 ) -> dict[str, Any]:
-    """`evaluate_run` of every seed's run in `out` (a folder of `guidewalk train --seeds`),
-    from the same starts, and each figure of `SEED_FIGURES` over the seeds: median,
-    interquartile range and bootstrap interval. `in_band` counts the seeds in the gait band and
-    `failed` how many seeds fail each criterion. With `best`, a seed none of whose evaluations
-    kept a best policy (each fell from every start) is judged by its final one, not left out:
-    leaving out the seeds that never walked would flatter the median."""
+    """`evaluate_run` of every seed's run in `out` (a folder of `guidewalk train --seeds`;
+    of `seeds` only, if given), from the same starts, and each figure of `SEED_FIGURES` over
+    the seeds: median, interquartile range and bootstrap interval. `in_band` counts the seeds
+    in the gait band and `failed` how many seeds fail each criterion. With `best`, a seed none
+    of whose evaluations kept a best policy (each fell from every start) is judged by its
+    final one, not left out: leaving out the seeds that never walked would flatter the
+    median."""
     runs = RunDir.seed_runs(out)
+    if seeds is not None:
+        runs = {s: run for s, run in runs.items() if s in seeds}
     if not runs:
         raise GuidewalkError(f"{out} holds neither a run nor seed<S>/ folders of runs")
     results = {}

@@ -19,7 +19,7 @@ import json
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rl.learning.config import TrainConfig
-from rl.learning.evaluation import evaluate_run
+from rl.learning.evaluation import evaluate_seeds
 from rl.learning.run_dir import RunDir
 from rl.learning.sb3_baseline import train_sb3_td3
 from rl.learning.seed_stats import bootstrap_median, describe, mann_whitney
@@ -38,13 +38,10 @@ __all__ = [
     "BASELINES",
     "MODELS",
     "ExperimentResumeError",
-    "best_so_far",
+    "LearningCurve",
     "plot_learning_curves",
-    "read_curve",
-    "read_progress",
     "run_experiment",
     "summarise_experiment",
-    "walking_record",
 ]
 
 MODELS: dict[str, dict[str, str]] = {
@@ -91,14 +88,11 @@ def _run_seeds(
     elif not resume:
         for seed in seeds:
             train_sb3_td3(replace(config, seed=seed), RunDir.seed_folder(out, seed), overwrite)
-    results = {}
-    for seed in seeds:
-        run = RunDir.seed_folder(out, seed)
-        best = RunDir(run).policy_path(best=True).exists()  # absent if every evaluation fell
-        result = evaluate_run(run, episodes=EVALUATION_STARTS, best=best)
-        result["in_band"] = float(result.get("in_band", False))
-        results[seed] = result
-    return results
+    evaluation = evaluate_seeds(out, EVALUATION_STARTS, best=True, seeds=seeds)
+    return {
+        int(seed): {**result, "in_band": float(result.get("in_band", False))}
+        for seed, result in evaluation["seeds"].items()
+    }
 
 
 EVALUATION_STARTS = 20
@@ -261,49 +255,50 @@ def _seeds(batch: dict[int, dict]) -> str:
     return ",".join(str(seed) for seed in batch)
 
 
-def read_progress(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(steps, unassisted distance, whether that evaluation fell) of a run's progress.csv."""
-    with path.open(newline="") as handle:
-        rows = list(csv.DictReader(handle))
-    return (
-        np.array([int(r["step"]) for r in rows]),
-        np.array([float(r["eval_distance"]) for r in rows]),
-        np.array([float(r["eval_fell"]) != 0.0 for r in rows], dtype=bool),
-    )
+@dataclass(frozen=True)
+class LearningCurve:
+    """A run's progress.csv, read once: each iteration's unassisted evaluation."""
 
+    steps: np.ndarray
+    distance: np.ndarray
+    """Median distance in 10 s."""
+    fell: np.ndarray
+    """Whether any start fell."""
+    band_failed: np.ndarray
+    """Gait-band criteria failed (0: in the band); NaN for a run from before the column."""
 
-def read_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(steps, unassisted distance) of a run's progress.csv."""
-    steps, distance, _ = read_progress(path)
-    return steps, distance
+    @classmethod
+    def read(cls, path: str | Path) -> LearningCurve:
+        with Path(path).open(newline="") as handle:
+            rows = list(csv.DictReader(handle))
+        return cls(
+            np.array([int(r["step"]) for r in rows]),
+            np.array([float(r["eval_distance"]) for r in rows]),
+            np.array([float(r["eval_fell"]) != 0.0 for r in rows], dtype=bool),
+            np.array([float(r.get("eval_band_failed") or "nan") for r in rows]),
+        )
 
+    def curve(self) -> tuple[np.ndarray, np.ndarray]:
+        """(steps, distance), as `plot_learning_curves` takes it."""
+        return self.steps, self.distance
 
-def best_so_far(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(steps, farthest unassisted evaluation without a fall up to each step; 0 before any)
-    of a run's progress.csv."""
-    steps, distance, fell = read_progress(path)
-    walked = np.where(fell, 0.0, distance)
-    return steps, np.maximum.accumulate(np.maximum(walked, 0.0))
+    def best_so_far(self) -> tuple[np.ndarray, np.ndarray]:
+        """(steps, farthest evaluation without a fall up to each step; 0 before any)."""
+        walked = np.where(self.fell, 0.0, self.distance)
+        return self.steps, np.maximum.accumulate(np.maximum(walked, 0.0))
 
+    def walking_record(self, threshold: float) -> tuple[float, float]:
+        """The first step whose evaluation walked at least `threshold` m without a fall (NaN
+        if none did), and the farthest evaluation without a fall (the run's best_policy.pt by
+        the old rule; 0 if every one fell)."""
+        reached = self.steps[~self.fell & (self.distance >= threshold)]
+        best = float(self.distance[~self.fell].max()) if (~self.fell).any() else 0.0
+        return (float(reached[0]) if reached.size else float("nan")), best
 
-def walking_record(path: Path, threshold: float) -> tuple[float, float]:
-    """From a run's progress.csv: the first step whose unassisted evaluation walked at least
-    `threshold` m without a fall (NaN if none did), and the farthest evaluation without a fall
-    (the run's best_policy.pt; 0 if every one fell)."""
-    steps, distance, fell = read_progress(path)
-    reached = steps[~fell & (distance >= threshold)]
-    best = float(distance[~fell].max()) if (~fell).any() else 0.0
-    return (float(reached[0]) if reached.size else float("nan")), best
-
-
-def band_record(path: Path) -> float:
-    """The first step whose unassisted evaluation was in the robot's gait band (progress.csv's
-    eval_band_failed 0); NaN if none was, or for a run from before the column."""
-    with path.open(newline="") as handle:
-        for row in csv.DictReader(handle):
-            if row.get("eval_band_failed") == "0":
-                return float(row["step"])
-    return float("nan")
+    def first_in_band(self) -> float:
+        """The first step whose evaluation was in the gait band; NaN if none was."""
+        reached = self.steps[self.band_failed == 0]
+        return float(reached[0]) if reached.size else float("nan")
 
 
 def summarise_experiment(
@@ -327,11 +322,12 @@ def summarise_experiment(
         progress = [
             RunDir.seed_folder(out / model, seed) / RunDir.PROGRESS for seed in range(seeds)
         ]
-        curves[model] = [read_curve(path) for path in progress]
-        best[model] = [best_so_far(path) for path in progress]
-        records = [walking_record(path, threshold) for path in progress]
+        logs = [LearningCurve.read(path) for path in progress]
+        curves[model] = [log.curve() for log in logs]
+        best[model] = [log.best_so_far() for log in logs]
+        records = [log.walking_record(threshold) for log in logs]
         reached = [steps for steps, _ in records]
-        banded = [band_record(path) for path in progress]
+        banded = [log.first_in_band() for log in logs]
         row: dict[str, Any] = {
             "steps_to_walk": describe(reached),
             "seeds_walking": int(np.isfinite(reached).sum()),
