@@ -213,6 +213,27 @@ def test_width_charges_the_feet_apart_beyond_the_target():
     assert toddler.step(still(toddler))[1] == 0.0
 
 
+@pytest.mark.parametrize("yaw", [0.4, -0.4])
+def test_heading_charges_the_turn_from_plus_x(yaw):
+    env = make("guidewalk/Infant-v0", rewards={"heading": 0.5})
+    env.reset(seed=0)
+    base = env.unwrapped
+    qpos, qvel = base.data.qpos.copy(), base.data.qvel.copy()
+    qpos[3:7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]  # the pelvis turned about +z
+    base.set_state(qpos, qvel)
+    _, reward, _, _, info = env.step(still(env))
+    assert info["heading"] == pytest.approx(yaw, abs=0.005)
+    assert reward == pytest.approx(-0.5 * abs(info["heading"]))
+    planar = make("guidewalk/InfantPlanar-v0", rewards={"heading": 0.5})
+    planar.reset(seed=0)
+    planar.action_space.seed(0)
+    for _ in range(20):  # the plane has no heading to lose
+        _, reward, terminated, _, _ = planar.step(planar.action_space.sample())
+        assert reward == 0.0
+        if terminated:
+            break
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_progress_adds_up_to_the_final_distance(env_id):
     env = make(env_id, rewards={"distance": 1.0, "progress": 1.0}, episode_duration=2.0)

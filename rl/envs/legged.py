@@ -129,7 +129,7 @@ class LeggedEnv(WalkerEnv):
     ## Rewards
     As the compass's (`rl.envs.reward_terms`): chosen by `rewards={name: weight}` among `or`,
     `for`, `alive`, `fall`, `jerk`, `energy`, `distance`, `progress`, `speed`, `step`,
-    `swing`, `single`, `flight` and `width`; default Harnack et al.'s weights;
+    `swing`, `single`, `flight`, `width` and `heading`; default Harnack et al.'s weights;
     `reward_targets` sets the targets of `speed`, `step`, `swing` and `width`
     (`target_speed`, `target_step`, `target_swing`, `target_width`). `or` reads the gait
     phase's (theta1, theta2, dtheta1, dtheta2), `for` the base's x, `energy` the sum of
@@ -137,7 +137,8 @@ class LeggedEnv(WalkerEnv):
     `progress` its travel in each step, `speed` the base's forward speed against a target,
     `step` each step's length against a target, `swing` how long the landing foot was off the
     ground against a target, `single` the steps with one foot on the ground, `flight` those
-    with neither, `width` the feet's lateral distance beyond a target.
+    with neither, `width` the feet's lateral distance beyond a target, `heading` the pelvis's
+    turn from +x.
 
     ## Starting State
     The registry's standing configuration (the description's posture, base upright, feet on the
@@ -157,7 +158,7 @@ class LeggedEnv(WalkerEnv):
     `touchdown`, `swing_time` (at a touchdown, the seconds its foot swung, off the ground
     while the other foot was on it, else 0), `single_support` (exactly one foot on the
     ground), `flight` (neither foot on it), `foot_width` (the feet's lateral distance, m),
-    `x_position` (base), `unstable`, `reward_*`.
+    `heading` (the pelvis's, rad, 0 facing +x), `x_position` (base), `unstable`, `reward_*`.
 
     ## Assistance
     `assistance` (or `set_assistance`) takes an `controllers.assistance.Assistance`, whose wrench is

@@ -32,6 +32,8 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 | `width`    | -max(0, d - d*) / d* of the lateral distance d between the two feet (m) against  |
 |            | the widest base of support d*: 0 within it, -1 at 2 d* (constant in the plane,   |
 |            | where the feet keep the hips' lateral offset)                                    |
+| `heading`  | -abs(psi) of the pelvis's heading psi (rad, 0 facing +x; `BodyState.heading`):   |
+|            | 0 walking straight ahead, and always 0 in the plane                              |
 
 The measurements quoted below, as infant_planar.md or infant_3d.md, are the lab logs in
 docs/experiments/.
@@ -95,6 +97,11 @@ costs it. Paid densely, as the posture it is, beyond the band's 0.15 m (`target_
 not floored: capped at -1 (from 0.30 m), it left a 0.37-m straddle no gradient (one scout,
 infant_3d.md), and the legs bound the width anyway.
 
+`heading` is against the turn. MIMo's policies and the 3D infant's turned 0.5-1.5 rad in 10 s
+while they scurried (infant_3d.md), and a turn costs the forward terms only its cosine: 0.5 rad
+loses 12 % of the progress. Paid densely on the heading itself, not its rate, so that a policy
+which has turned is drawn back, as the parent's yaw axis draws it while it helps.
+
 `progress` pays the final distance as it accrues. Both give an episode the same undiscounted
 return, but a learner discounting by gamma = 0.99 sees a terminal reward only in the last few
 hundred steps, and cannot predict it at all: how far the foot has come since the start is not
@@ -126,6 +133,7 @@ TERMS: tuple[str, ...] = (
     "single",
     "flight",
     "width",
+    "heading",
 )
 HARNACK_WEIGHTS: dict[str, float] = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
 
@@ -258,8 +266,8 @@ class RewardTerms:
         whether this is the episode's last step; the terms go into `info` (one dict per step,
         not a second one to merge; `info["touchdown"]`, `info["stance"]` (the landing leg) and
         `info["swing_time"]` are read for the step and swing terms, `info["single_support"]`
-        for the single term, `info["flight"]` for the flight term and `info["foot_width"]` for
-        the width term)."""
+        for the single term, `info["flight"]` for the flight term, `info["foot_width"]` for
+        the width term and `info["heading"]` for the heading term)."""
         prev = self._prev_action
         jerk = 0.0
         if prev is not None:
@@ -280,6 +288,7 @@ class RewardTerms:
             w_single,
             w_flight,
             w_width,
+            w_heading,
         ) = self._w
         r_or = w_or * self._orthant(state)
         r_for = w_for * forward_reward(hip_x, self._prev_hip_x)
@@ -314,6 +323,7 @@ class RewardTerms:
         if w_width:
             d_target = self.target_width
             r_width = -w_width * max(0.0, info["foot_width"] - d_target) / d_target
+        r_heading = -w_heading * abs(info["heading"]) if w_heading else 0.0
         self._prev_action = action
         self._prev_hip_x = hip_x
         self._prev_travel = travel
@@ -331,6 +341,7 @@ class RewardTerms:
         info["reward_single"] = r_single
         info["reward_flight"] = r_flight
         info["reward_width"] = r_width
+        info["reward_heading"] = r_heading
         return (
             r_or
             + r_for
@@ -346,4 +357,5 @@ class RewardTerms:
             + r_single
             + r_flight
             + r_width
+            + r_heading
         )
