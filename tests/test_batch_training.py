@@ -13,9 +13,10 @@ import torch
 import guidewalk
 from rl.learning.config import TrainConfig
 from rl.learning.ddpg import DDPGConfig
-from rl.learning.evaluation import evaluate_run
+from rl.learning.evaluation import evaluate_run, evaluate_seeds
 from rl.learning.run_dir import RunDir, RunExistsError
 from rl.learning.trainer import SeedListError, parse_seeds, train, train_seeds
+from toolbox.errors import GuidewalkError
 
 TIMING = ("steps_per_s", "wall_time")
 
@@ -174,6 +175,13 @@ def test_evaluate_best_judges_a_seed_without_a_best_policy_by_its_final_one(trai
     assert result["seeds"]["2"]["policy"] == RunDir.POLICY  # kept, not left out
     assert guidewalk.main(["evaluate", str(RunDir.seed_folder(out, 2)), "--best"]) == 2
     assert "kept a best policy" in capsys.readouterr().err
+
+
+def test_evaluate_seeds_takes_the_seeds_asked_for_and_refuses_a_missing_one(trained_seeds):
+    out, _ = trained_seeds
+    assert list(evaluate_seeds(out, episodes=1, seeds=[2])["seeds"]) == ["2"]
+    with pytest.raises(GuidewalkError, match="no run of seed 1, 3"):
+        evaluate_seeds(out, episodes=1, seeds=[0, 1, 3])
 
 
 def test_evaluate_refuses_a_folder_without_runs_in_one_line(tmp_path, capsys):

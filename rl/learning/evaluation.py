@@ -467,6 +467,9 @@ def evaluate_seeds(
     median."""
     runs = RunDir.seed_runs(out)
     if seeds is not None:
+        missing = sorted(set(seeds) - set(runs))
+        if missing:
+            raise GuidewalkError(f"{out} holds no run of seed {', '.join(map(str, missing))}")
         runs = {s: run for s, run in runs.items() if s in seeds}
     if not runs:
         raise GuidewalkError(f"{out} holds neither a run nor seed<S>/ folders of runs")
