@@ -15,7 +15,14 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Assistance", "BodyState", "ConstantWrench", "Push"]
+__all__ = ["Assistance", "BodyState", "ConstantWrench", "Push", "heading"]
+
+
+def heading(rotation: NDArray[np.float64]) -> float:
+    """The angle (rad, in (-pi, pi], about +z) of a body's x axis in the horizontal plane, from
+    its rotation matrix (3 x 3, or MuJoCo's row-major 9): 0 facing +x, the direction of walking."""
+    flat = rotation.reshape(9)
+    return math.atan2(flat[3], flat[0])
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,9 +39,8 @@ class BodyState:
 
     @property
     def heading(self) -> float:
-        """The angle (rad, in (-pi, pi], about +z) of the body's x axis in the horizontal plane:
-        0 facing +x, the direction of walking."""
-        return math.atan2(self.rotation[1, 0], self.rotation[0, 0])
+        """`heading` of the body's rotation."""
+        return heading(self.rotation)
 
 
 @runtime_checkable

@@ -145,11 +145,10 @@ def test_the_final_selection_keeps_the_candidate_that_holds_from_more_starts(tmp
     ]
     trainer.select_best()
     records = json.loads((tmp_path / "selection.json").read_text(), parse_constant=_not_json)
-    assert [(r["step"], r["rank"], r.get("chosen", False)) for r in records] == [
+    assert [(r["step"], r["rank"] and r["rank"][0], r.get("chosen", False)) for r in records] == [
         (600, None, False),  # fell from both of the selection's starts
-        (300, records[1]["rank"], True),
+        (300, 0.0, True),
     ]
-    assert records[1]["rank"][0] == 0.0
     again = evaluate_run(tmp_path, episodes=2, seed=config.seed + 20_000, best=True)
     assert again["falls"] == 0 and again["distance_10s"] == records[1]["distance_10s"]
 

@@ -43,7 +43,7 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.spaces import Box
 from numpy.typing import NDArray
 
-from controllers.assistance import Assistance, BodyState
+from controllers.assistance import Assistance, BodyState, heading
 from rl.envs.gait_phase import GaitPhase
 from rl.envs.reward_terms import RewardTerms
 
@@ -309,15 +309,10 @@ class WalkerEnv(MujocoEnv):
             "single_support": self.gait.contacts[0] != self.gait.contacts[1],
             "flight": self.feet_touch and not any(self.gait.contacts),
             "foot_width": abs(self.gait.foot_position(0)[1] - self.gait.foot_position(1)[1]),
-            "heading": self._heading(),
+            "heading": heading(self.data.xmat[self._assisted]),
             "x_position": hip_x,
             "unstable": False,
         }
-
-    def _heading(self) -> float:
-        """`BodyState.heading` of the assisted body, without building the state."""
-        xmat = self.data.xmat[self._assisted]
-        return math.atan2(xmat[3], xmat[0])
 
     def set_state(self, qpos: NDArray[np.float64], qvel: NDArray[np.float64]) -> None:
         """Gymnasium's `set_state` (qpos, qvel, then mj_forward) without its copies: episodes of
