@@ -263,17 +263,17 @@ def test_speed_and_step_terms():
         RewardTerms(None, target_step=0.0)
 
 
-def walk_paid(steps: tuple[float, float], cycles: int = 10) -> list[float]:
-    """The step term paid at each landing of a walk whose feet alternate landing the given
-    distances (m) ahead of the other foot."""
-    terms = RewardTerms({"step": 1.0}, target_step=0.18)
+def walk_paid(steps: tuple[float, float], cycles: int = 10, term: str = "step") -> list[float]:
+    """The term (weight 1) paid at each landing of a walk whose feet alternate landing the
+    given distances (m) ahead of the other foot."""
+    terms = RewardTerms({term: 1.0}, target_step=0.18)
     terms.reset((0.0, 0.0, 0.0, 0.0), 0.0)
     paid, travel = [], 0.0
     for k in range(2 * cycles):
         travel += steps[k % 2]
         info = {"touchdown": True, "stance": k % 2}
         terms((0, 0, 0, 0), 0.0, [0.0], 0.0, False, travel, False, info)
-        paid.append(info["reward_step"])
+        paid.append(info[f"reward_{term}"])
     return paid
 
 
@@ -291,6 +291,13 @@ def test_a_limp_earns_less_of_the_step_term_than_a_walk_over_the_same_ground():
     limp, walk = walk_paid((0.17, 0.12)), walk_paid((0.145, 0.145))
     assert limp[2:] == pytest.approx([(0.12 / 0.18) ** 2] * 18)  # the short step, twice
     assert walk[2:] == pytest.approx([(0.145 / 0.18) ** 2] * 18)
+
+
+def test_the_symmetry_term_charges_a_limp_by_its_difference_of_steps():
+    limp = walk_paid((0.17, 0.12), term="symmetry")
+    assert limp == pytest.approx([0.0] + [-0.05 / 0.18] * 19)  # nothing to compare the first to
+    assert walk_paid((0.145, 0.145), term="symmetry") == pytest.approx([0.0] * 20)
+    assert walk_paid((0.18, -0.15), term="symmetry")[1:] == pytest.approx([-1.0] * 19)  # capped
 
 
 def test_swing_term_charges_a_patter_and_pays_a_swing():

@@ -22,6 +22,9 @@ negative. With weights w and raw terms r the step reward is sum_k w_k r_k.
 |            | where p = min(s, s_prev) pays the step s no more than the step before it, and s  |
 |            | is the smaller of the landing foot's jump ahead of the other foot and half its   |
 |            | stride (its travel since it last landed); 0 otherwise                            |
+| `symmetry` | at a touchdown, -min(abs(j - j_prev) / s*, 1) of the landing foot's jump j ahead |
+|            | of the other foot against the jump of the step before it (0 on the first         |
+|            | touchdown): 0 in a walk of equal steps, -1 from a difference of s* (a limp)      |
 | `swing`    | at a touchdown, min(t, 2 t*) / t* - 1 of the time t the landing foot swung (was  |
 |            | off the ground while the other foot was on it) against the target t*: -1 for a   |
 |            | foot that never left it or hopped, 0 at t*, at most +1; 0 on every other step    |
@@ -66,6 +69,13 @@ twice. Half the stride already pays a limp's long step only the mean of the two,
 infant seeds outside the band's step-length symmetry (indices 0.26-0.46, infant_planar.md): a limp
 of 17- and 12-cm steps earned 14.5^2 + 12^2 where a walk of 14.5-cm steps earns 2 * 14.5^2. Paid
 min(s_k, s_(k-1)), the limp earns 2 * 12^2: the short step sets the pay of both.
+
+`symmetry` charges the limp that pay leaves. Paid min(s_k, s_(k-1)), 4 of 5 infant seeds still
+limped out of the band (length symmetry indices 0.17-0.42 over 20 starts, infant_planar.md):
+the min caps a step's pay but charges nothing, and a limp of steps on both sides of s* loses
+little. Consecutive touchdowns are the two legs' steps in turn, so the difference of their jumps
+is the symmetry index's numerator, step by step; it is charged even when both steps are long, and
+a standing learner, which has no touchdowns, is not charged at all.
 
 `swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
 little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds in
@@ -129,6 +139,7 @@ TERMS: tuple[str, ...] = (
     "progress",
     "speed",
     "step",
+    "symmetry",
     "swing",
     "single",
     "flight",
@@ -167,6 +178,7 @@ class RewardTerms:
         "_orthant",
         "_prev_action",
         "_prev_hip_x",
+        "_prev_jump",
         "_prev_step",
         "_prev_travel",
         "_w",
@@ -212,6 +224,7 @@ class RewardTerms:
         self._prev_hip_x = 0.0
         self._prev_travel = 0.0
         self._prev_step: float | None = None
+        self._prev_jump: float | None = None
         self._landings: list[float | None] = [None, None]
 
     @property
@@ -230,6 +243,7 @@ class RewardTerms:
             "prev_hip_x": self._prev_hip_x,
             "prev_travel": self._prev_travel,
             "prev_step": self._prev_step,
+            "prev_jump": self._prev_jump,
             "landings": list(self._landings),
             "orthant": self._orthant.state_dict(),
         }
@@ -238,7 +252,7 @@ class RewardTerms:
         prev = state["prev_action"]
         self._prev_action = None if prev is None else list(prev)
         self._prev_hip_x, self._prev_travel = state["prev_hip_x"], state["prev_travel"]
-        self._prev_step = state["prev_step"]
+        self._prev_step, self._prev_jump = state["prev_step"], state["prev_jump"]
         self._landings = list(state["landings"])
         self._orthant.load_state_dict(state["orthant"])
 
@@ -248,6 +262,7 @@ class RewardTerms:
         self._prev_hip_x = hip_x
         self._prev_travel = 0.0
         self._prev_step = None
+        self._prev_jump = None
         self._landings = [None, None]
 
     def __call__(
@@ -284,6 +299,7 @@ class RewardTerms:
             w_progress,
             w_speed,
             w_step,
+            w_symmetry,
             w_swing,
             w_single,
             w_flight,
@@ -303,7 +319,7 @@ class RewardTerms:
         if w_speed:
             v, target = (hip_x - self._prev_hip_x) / self.dt, self.target_speed
             r_speed = w_speed * max(-1.0, 1.0 - abs(v - target) / target)
-        r_step = 0.0
+        r_step = r_symmetry = 0.0
         if info["touchdown"]:
             leg = info["stance"]  # the landing foot, now in stance
             last, self._landings[leg] = self._landings[leg], travel
@@ -313,6 +329,9 @@ class RewardTerms:
             s_target = self.target_step
             ratio = min(max(paid, 0.0), s_target) / s_target
             r_step = w_step * ratio * ratio
+            if w_symmetry and self._prev_jump is not None:
+                r_symmetry = -w_symmetry * min(abs(advance - self._prev_jump) / s_target, 1.0)
+            self._prev_jump = advance
         r_swing = 0.0
         if w_swing and info["touchdown"]:
             t_target = self.target_swing
@@ -337,6 +356,7 @@ class RewardTerms:
         info["reward_progress"] = r_progress
         info["reward_speed"] = r_speed
         info["reward_step"] = r_step
+        info["reward_symmetry"] = r_symmetry
         info["reward_swing"] = r_swing
         info["reward_single"] = r_single
         info["reward_flight"] = r_flight
@@ -353,6 +373,7 @@ class RewardTerms:
             + r_progress
             + r_speed
             + r_step
+            + r_symmetry
             + r_swing
             + r_single
             + r_flight
