@@ -15,6 +15,7 @@ from controllers.assistance import BodyState, Push
 from rl.envs.gait_phase import GaitPhase
 from rl.envs.reward_terms import RewardTerms
 from rl.learning.evaluation import (
+    MIN_SWING,
     Rollout,
     band_verdict,
     evaluate_policy,
@@ -143,6 +144,39 @@ def test_a_rollout_measures_heading_and_uprightness():
     env.unwrapped.model.opt.gravity[:] = (0.0, 0.0, -9.81)
     (fall,) = evaluate_policy(env, lambda obs: np.zeros(12), 1)
     assert fall.fell and 0.0 < fall.upright < 1.0  # the limp infant topples
+
+
+class ScriptedTouchdowns(gym.Wrapper):
+    """Reports a touchdown on every step, after the swings given in turn (s)."""
+
+    def __init__(self, env: gym.Env, swings: tuple[float, ...]) -> None:
+        super().__init__(env)
+        self.swings, self.k = swings, 0
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = {**info, "touchdown": True, "swing_time": self.swings[self.k % len(self.swings)]}
+        self.k += 1
+        return obs, reward, terminated, truncated, info
+
+
+def test_a_scuff_is_not_a_heel_strike():
+    env = gym.make("guidewalk/InfantPlanar-v0", reset_noise_scale=0.0, episode_duration=0.48)
+    env.unwrapped.model.opt.gravity[:] = 0.0  # it stands through the 48 control steps
+    scripted = ScriptedTouchdowns(env, (0.02, 0.0, 0.3, MIN_SWING))  # scuff, hand-back, steps
+    (result,) = evaluate_policy(scripted, lambda obs: np.zeros(6), 1)
+    assert not result.fell and len(result.touchdowns) == 48 // 2  # the steps, not the scuffs
+
+
+def test_a_pinned_foot_swings_from_one_heel_strike_to_the_next():
+    env = gym.make("guidewalk/Compass-v0").unwrapped
+    env.reset(seed=0)
+    gait, sensors = env.gait, env.gait.sensors(env.data)
+    assert gait.update(sensors, touchdown=True) and gait.stance == 1
+    for _ in range(3):
+        assert not gait.update(sensors, touchdown=False)
+    assert gait.update(sensors, touchdown=True) and gait.stance == 0
+    assert gait.swing_updates == 4  # the four updates since the last strike
 
 
 def test_a_rollout_accounts_for_its_return_term_by_term():

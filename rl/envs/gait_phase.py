@@ -10,7 +10,8 @@ Stance is the leg whose foot touches the ground. When both feet touch, or neithe
 assignment is kept, except at the swing foot's touch-down (it touches now and did not at the
 previous update), where the legs swap, as at the compass walker's heel strike. Each foot's time
 off the ground is counted in updates, so that a touch-down says how long its swing lasted
-(`swing_updates`): a foot that chatters on the ground "steps" with swings of one update.
+(`swing_updates`): a foot that chatters on the ground "steps" with swings of one update. Feet
+pinned to the ground (the compass) touch nothing, and swing from one heel strike to the next.
 
 Everything is read from sensors that `add_gait_sensors` writes into the model's MJCF, in one
 read: world positions and velocities of the points (frame sensors), and foot contact (touch
@@ -205,10 +206,15 @@ class GaitPhase:
             self.touchdowns += 1
             self.swing_updates = self.airborne[swing]
         air = self.airborne
-        self.airborne = [
-            0 if contacts[0] else air[0] + contacts[1],
-            0 if contacts[1] else air[1] + contacts[0],
-        ]
+        if touchdown is None:
+            self.airborne = [
+                0 if contacts[0] else air[0] + contacts[1],
+                0 if contacts[1] else air[1] + contacts[0],
+            ]
+        else:  # pinned feet touch nothing: the swing foot swings from one heel strike to the next
+            swing = 1 - self.stance
+            self.airborne = [0, 0]
+            self.airborne[swing] = 1 if swapped else air[swing] + 1
         self.contacts = contacts
         self.state = self._angles()
         return swapped

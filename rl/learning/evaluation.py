@@ -1,8 +1,8 @@
 """Rollouts of a policy from many perturbed starts, and the figures a gait is judged by.
 
 A rollout records, beside the return, every heel strike (time, landing leg, where the foot
-landed), the control steps with both feet on the ground, and the mechanical work of the
-actuators. Per episode that gives (`gait_figures`):
+landed; a touchdown after a swing of at least `MIN_SWING`), the control steps with both feet on
+the ground, and the mechanical work of the actuators. Per episode that gives (`gait_figures`):
 
 | figure               | what                                             | source                 |
 | -------------------- | ------------------------------------------------ | ---------------------- |
@@ -54,6 +54,7 @@ from toolbox.errors import GuidewalkError
 from toolbox.gait_metrics import Touchdown, cost_of_transport, interlimb_phase, step_metrics
 
 __all__ = [
+    "MIN_SWING",
     "Candidates",
     "Policy",
     "Rollout",
@@ -73,6 +74,13 @@ Policy = Callable[[np.ndarray], np.ndarray]
 
 PUSH_WINDOW = (2.0, 8.0)
 """When (s) `evaluate_policy`'s push comes, drawn uniformly per episode."""
+MIN_SWING = 0.05
+"""Shortest swing (s) after which a touchdown counts as a heel strike. A trailing foot that
+scuffs in double support, off the ground for a control step or two, lands behind the stance
+foot and takes the stance, which the other foot takes back a step later: two touchdowns for a
+step not taken, one of them backwards (measured on infant policies: 0-9 of 20-30 touchdowns
+in 10 s, taking an episode's step-length symmetry index from 0.25 to 1.10). A toddler's
+swing lasts about 0.3 s."""
 UPRIGHT_TILT = 0.3
 """Tilt (rad) of the pelvis's z axis from the world's within which the torso counts as upright."""
 
@@ -152,7 +160,7 @@ def rollout(
         upright += pelvis.rotation[2, 2] > cos_upright
         turned += math.remainder(pelvis.heading - yaw, math.tau)
         yaw = pelvis.heading
-        if info["touchdown"]:
+        if info["touchdown"] and info["swing_time"] >= MIN_SWING:
             stance = info["stance"]
             foot_x, foot_y, _ = base.gait.foot_position(stance)
             result.touchdowns.append(
