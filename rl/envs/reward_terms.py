@@ -72,10 +72,10 @@ min(s_k, s_(k-1)), the limp earns 2 * 12^2: the short step sets the pay of both.
 
 `symmetry` charges the limp that pay leaves. Paid min(s_k, s_(k-1)), 4 of 5 infant seeds still
 limped out of the band (length symmetry indices 0.17-0.42 over 20 starts, infant_planar.md):
-the min caps a step's pay but charges nothing, and a limp of steps on both sides of s* loses
-little. Consecutive touchdowns are the two legs' steps in turn, so the difference of their jumps
-is the symmetry index's numerator, step by step; it is charged even when both steps are long, and
-a standing learner, which has no touchdowns, is not charged at all.
+the min caps a step's pay but charges nothing, and a limp whose steps both pass s* (one seed's
+33 and 20 cm) is paid in full. Consecutive touchdowns are the two legs' steps in turn, so the
+difference of their jumps is the symmetry index's numerator, step by step; a standing learner,
+which has no touchdowns, is not charged at all.
 
 `swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
 little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds in
