@@ -186,6 +186,8 @@ _TODDLER_3D = replace(
     "the youngest ages (Dusing & Thorpe 2007); a straight heading and an upright torso, as the "
     "paper's walk",
 )
+_GAIT_TERMS = {"speed": 0.05, "step": 1.0, "swing": 0.5, "flight": 0.1}
+"""The gait terms both infants' profiles share (rl/envs/reward_terms.py)."""
 _INFANT_LEGS = Legs(("left_thigh", "right_thigh"), (("left_foot",), ("right_foot",)))
 
 _INFANT_PLANAR = RobotProfile(
@@ -207,8 +209,11 @@ _INFANT_PLANAR = RobotProfile(
     # hops. `flight` at 0.1 (5 seeds, 139d840) took the no-mirror gaits' bounce from a median 16 %
     # of the time in flight to 9 %, success from 80 % to 85 % and the length symmetry index from
     # 0.29 to 0.24, and gave the first policy in the whole band (1 of 5), for 4.69 m instead of
-    # 5.31 (infant_planar.md, "Against the bounce").
-    gait_rewards={"speed": 0.05, "step": 1.0, "swing": 0.5, "flight": 0.1},
+    # 5.31 (infant_planar.md, "Against the bounce"). `symmetry` at 1.0 (5 seeds, 8d406f5) took
+    # the length symmetry index from a median 0.27 to 0.11, success from 90 % to 95 % and the
+    # seeds in the band from 1 to 2 (at 0.5: 0.20, 1 of 5; at 2.0 3 of 5 hopped; infant_planar.md,
+    # "Against the limp").
+    gait_rewards={**_GAIT_TERMS, "symmetry": 1.0},
     env_kwargs={
         "reset_noise_scale": 0.02,
         "action_mode": "position",
@@ -248,7 +253,8 @@ _INFANT_3D = replace(
     # catch (all 58 unassisted evaluations over 1M steps fell, a spotter's deadband too);
     # propulsion alone, withdrawn over 600k of 3M steps, gave the first unassisted walker.
     # `flight` came with the planar terms after session 13's 3D batches had started.
-    gait_rewards={**_INFANT_PLANAR.gait_rewards, "alive": 0.1},
+    # `symmetry` came after the 3D runs and is untried in 3D.
+    gait_rewards={**_GAIT_TERMS, "alive": 0.1},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
     # The 3D rounds of infant_3d.md had the mirror loss too, and hopped (4 of 4); without it a scout
     # (3 seeds, 1M steps, help gone at 200k) had no walker (infant_planar.md, "Against the hop").

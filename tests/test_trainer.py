@@ -268,7 +268,7 @@ def test_distance_reward_is_paid_as_the_robot_needs():
     harnack = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
     assert TrainConfig(robot="compass").weights() == harnack
     progress = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "progress": 1.0}
-    terms = {"speed": 0.05, "step": 1.0, "swing": 0.5, "flight": 0.1}
+    terms = {"speed": 0.05, "step": 1.0, "swing": 0.5, "flight": 0.1, "symmetry": 1.0}
     gait = {"or": 0.01, "jerk": 0.001, "fall": 10.0, **terms}
     assert TrainConfig(robot="infant-planar").weights() == gait
     infant_final = TrainConfig(robot="infant-planar", distance_reward="final").weights()

@@ -75,7 +75,9 @@ limped out of the band (length symmetry indices 0.17-0.42 over 20 starts, infant
 the min caps a step's pay but charges nothing, and a limp whose steps both pass s* (one seed's
 33 and 20 cm) is paid in full. Consecutive touchdowns are the two legs' steps in turn, so the
 difference of their jumps is the symmetry index's numerator, step by step; a standing learner,
-which has no touchdowns, is not charged at all.
+which has no touchdowns, is not charged at all. Measured over 5 infant seeds: at 1.0 the median
+index went from 0.27 to 0.11 and 2 seeds walked in the band (1 without); at 2.0 3 of 5 hopped,
+since two feet landing together make equal jumps.
 
 `swing` is what stops a patter. Paid by the step, a shuffle of 2 cm steps at 16 a second earns
 little of `step`, yet `speed` pays its 0.3 m/s every control step (measured: 0 of 5 infant seeds in
