@@ -252,9 +252,14 @@ _INFANT_3D = replace(
     # `alive` pays standing while it learns to. The balance help taught it to lean on the
     # catch (all 58 unassisted evaluations over 1M steps fell, a spotter's deadband too);
     # propulsion alone, withdrawn over 600k of 3M steps, gave the first unassisted walker.
-    # `flight` came with the planar terms after session 13's 3D batches had started.
-    # `symmetry` came after the 3D runs and is untried in 3D.
-    gait_rewards={**_GAIT_TERMS, "alive": 0.1},
+    # `flight` came with the planar terms after session 13's 3D batches had started. Every 3D
+    # policy with `swing` at 0.5 scurried (5.6-8 steps/s: `alive` paid more than the short
+    # swings cost); `swing` at 2.0 with `width` and `heading` (3 seeds of `infant`, 3M steps,
+    # 393055e) took the cadence to 3.3-4.9 steps/s and the base of support from 0.14-0.42 m to
+    # 0.08-0.10 m, and the median best policy from 0.41 m (at 1.8M steps) to 2.68 m, 35 % of
+    # 20 starts (infant_3d.md, "A scout against the scurry"); untried on `mimo`, which inherits
+    # them. `symmetry` came after and is untried in 3D.
+    gait_rewards={**_GAIT_TERMS, "alive": 0.1, "swing": 2.0, "width": 0.05, "heading": 0.05},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
     # The 3D rounds of infant_3d.md had the mirror loss too, and hopped (4 of 4); without it a scout
     # (3 seeds, 1M steps, help gone at 200k) had no walker (infant_planar.md, "Against the hop").

@@ -226,7 +226,8 @@ def test_gait_terms_environment_and_noise_from_the_command_line(tmp_path, capsys
     assert guidewalk.main([*argv, *options, "--out", str(first)]) == 0
     config = json.loads((first / "config.json").read_text())
     # the profile's terms stay, swing is dropped, single is added to the preset
-    expected = {"speed": 0.05, "step": 1.0, "flight": 0.1, "alive": 0.1, "single": 0.02}
+    expected = {"speed": 0.05, "step": 1.0, "flight": 0.1, "alive": 0.1, "width": 0.05}
+    expected |= {"heading": 0.05, "single": 0.02}
     assert config["gait_rewards"] == expected
     assert config["rewards"] == {"or": 0.01, "jerk": 0.001, "fall": 10.0, **config["gait_rewards"]}
     assert config["env_kwargs"]["saturation_angle"] == 0.2
