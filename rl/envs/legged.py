@@ -94,6 +94,10 @@ def _position_servos(root: ET.Element, description: RobotDescription, saturation
         actuator.insert(index, servo)
 
 
+_Servo = tuple[float, float, float, float, int, int, float, float, float]
+"""One position servo: standing angle, half range, range bounds, qpos and qvel address, kp, kv
+and torque limit."""
+
 _STANCE_FLAGS = ((1.0, 0.0), (0.0, 1.0))
 
 
@@ -254,33 +258,41 @@ class LeggedEnv(WalkerEnv):
         self._pelvis_up = data.xmat[pelvis, 8:]  # z of the pelvis's z axis
 
     # Physics -------------------------------------------------------------------------------
-    def _servo_map(self) -> tuple[NDArray[np.float64], ...]:
-        """Per actuator: standing angle, half range, range bounds, qpos and qvel address, kp,
-        kv and torque limit (for the servo's torque at the step's start, the effort)."""
+    def _servo_map(self) -> tuple[_Servo, ...]:
+        """Each actuator's servo (for its torque at the step's start too, the effort), in
+        Python numbers: on a dozen actuators a loop over them is about 4 times faster than
+        numpy's per-call cost (`guidewalk bench env`)."""
         model = self.model
         joints = model.actuator_trnid[:, 0]
         low, high = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
-        return (
+        columns = (
             self._stand_qpos[model.jnt_qposadr[joints]],
             (high - low) / 2.0,
-            low.copy(),
-            high.copy(),
-            model.jnt_qposadr[joints].copy(),
-            model.jnt_dofadr[joints].copy(),
-            model.actuator_gainprm[:, 0].copy(),
+            low,
+            high,
+            model.jnt_qposadr[joints],
+            model.jnt_dofadr[joints],
+            model.actuator_gainprm[:, 0],
             -model.actuator_biasprm[:, 2],
-            model.actuator_forcerange[:, 1].copy(),
+            model.actuator_forcerange[:, 1],
         )
+        return tuple(zip(*(column.tolist() for column in columns), strict=True))
 
     def _apply_action(self, action: list[float]) -> float:
         if self._servo is None:
             self._ctrl[:] = action
             return sum(map(abs, action))
-        stand, half, low, high, qadr, vadr, kp, kv, limit = self._servo
-        target = np.clip(stand + half * np.asarray(action), low, high)
-        self._ctrl[:] = target
-        torque = kp * (target - self._qpos[qadr]) - kv * self._qvel[vadr]
-        return float(np.minimum(np.abs(torque) / limit, 1.0).sum())
+        qpos, qvel = self._qpos.tolist(), self._qvel.tolist()
+        targets, effort = [], 0.0
+        servos = zip(self._servo, action, strict=True)
+        for (stand, half, low, high, qadr, vadr, kp, kv, limit), u in servos:
+            target = stand + half * u
+            target = low if target < low else high if target > high else target
+            targets.append(target)
+            share = abs(kp * (target - qpos[qadr]) - kv * qvel[vadr]) / limit
+            effort += 1.0 if share > 1.0 else share
+        self._ctrl[:] = targets
+        return effort
 
     def _fallen(self) -> bool:
         return bool(
