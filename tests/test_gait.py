@@ -259,6 +259,28 @@ def test_mirror_is_an_involution_that_fixes_a_symmetric_stance(env_id):
     assert np.array_equal(mirror.action(action)[:half], action[half:])
 
 
+def test_the_last_steps_jump_is_observed_and_is_its_own_mirror():
+    env = gym.make("guidewalk/InfantPlanar-v0", observe_last_step=True).unwrapped
+    plain = gym.make("guidewalk/InfantPlanar-v0").unwrapped
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (plain.observation_space.shape[0] + 1,) == env.observation_space.shape
+    assert obs[-1] == 0.0  # no touchdown yet
+    mirror = env.mirror()
+    noisy = np.random.default_rng(0).normal(size=obs.shape).astype(np.float32)
+    assert np.array_equal(mirror.obs(mirror.obs(noisy)), noisy)
+    assert mirror.obs(noisy)[-1] == noisy[-1]
+    actions = np.random.default_rng(1).uniform(-1.0, 1.0, (500, 6))
+    for action in actions:
+        obs, _, fell, truncated, info = env.step(action)
+        if info["touchdown"] or fell or truncated:
+            break
+    assert info["touchdown"]
+    # the landing foot's advance over the other foot, which stood still through the step
+    stance = env.gait.stance
+    jump = env.gait.foot_position(stance)[0] - env.gait.foot_position(1 - stance)[0]
+    assert obs[-1] == pytest.approx(jump, abs=0.005) and obs[-1] != 0.0
+
+
 def test_mirror_of_a_step_is_the_step_of_the_other_leg():
     env = gym.make("guidewalk/InfantPlanar-v0", reset_noise_scale=0.0).unwrapped
     mirror = env.mirror()

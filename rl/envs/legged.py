@@ -128,21 +128,24 @@ class LeggedEnv(WalkerEnv):
     leg the gait phase counts as stance (1.0 for it, 0.0 for the other, left first). The last
     is what tells a policy, standing on both feet, which leg steps next: without it a
     symmetric stance is its own mirror image, and a mirror-symmetric policy could only answer
-    it with a symmetric action, that is, never take the first step.
+    it with a symmetric action, that is, never take the first step. With `observe_last_step`,
+    last, the last touchdown's jump (`RewardTerms.last_jump`, m): the `step` and `symmetry`
+    terms pay a touchdown against the step before it, which the rest of the observation does
+    not show once that foot has lifted again.
 
     ## Rewards
     As the compass's (`rl.envs.reward_terms`): chosen by `rewards={name: weight}` among `or`,
     `for`, `alive`, `fall`, `jerk`, `energy`, `distance`, `progress`, `speed`, `step`,
-    `swing`, `single`, `flight`, `width` and `heading`; default Harnack et al.'s weights;
-    `reward_targets` sets the targets of `speed`, `step`, `swing` and `width`
+    `symmetry`, `swing`, `single`, `flight`, `width` and `heading`; default Harnack et al.'s
+    weights; `reward_targets` sets the targets of `speed`, `step`, `swing` and `width`
     (`target_speed`, `target_step`, `target_swing`, `target_width`). `or` reads the gait
     phase's (theta1, theta2, dtheta1, dtheta2), `for` the base's x, `energy` the sum of
     absolute normalised torques, `distance` the stance foot's travel at the last step,
     `progress` its travel in each step, `speed` the base's forward speed against a target,
-    `step` each step's length against a target, `swing` how long the landing foot was off the
-    ground against a target, `single` the steps with one foot on the ground, `flight` those
-    with neither, `width` the feet's lateral distance beyond a target, `heading` the pelvis's
-    turn from +x.
+    `step` each step's length against a target, `symmetry` its difference from the step before
+    it, `swing` how long the landing foot was off the ground against a target, `single` the
+    steps with one foot on the ground, `flight` those with neither, `width` the feet's lateral
+    distance beyond a target, `heading` the pelvis's turn from +x.
 
     ## Starting State
     The registry's standing configuration (the description's posture, base upright, feet on the
@@ -195,6 +198,7 @@ class LeggedEnv(WalkerEnv):
         action_mode: str = "torque",
         saturation_angle: float = 0.3,
         reward_targets: Mapping[str, float] | None = None,
+        observe_last_step: bool = False,
     ) -> None:
         entry = get_robot(self.robot)
         self.description = description or entry.description()
@@ -225,7 +229,8 @@ class LeggedEnv(WalkerEnv):
         self._root_nq = 7 if self._free else len(root)
         self._root_nv = 6 if self._free else len(root)
         model = mujoco.MjModel.from_xml_string(xml)
-        observation_size = model.nq - n_skip + model.nv + 8
+        self.observe_last_step = bool(observe_last_step)
+        observation_size = model.nq - n_skip + model.nv + 8 + self.observe_last_step
         super().__init__(
             xml,
             name=self.robot,
@@ -305,15 +310,16 @@ class LeggedEnv(WalkerEnv):
     def mirror(self) -> Mirror:
         """The left-right mirror of this environment's observation and action
         (`rl.envs.mirror`): joints onto their partners, the gait phase (stance first) onto
-        itself, the feet's contact and stance flags swapped."""
+        itself, the feet's contact and stance flags swapped, the last step's jump kept."""
         model = self.model
         qpos_perm, qpos_sign, qvel_perm, qvel_sign = joint_mirror(model)
         skip = self._n_skip
         nq, nv = model.nq - skip, model.nv
         # the phase (stance first) stays; the contacts and the stance flags swap
         gait = nq + nv + np.array([0, 1, 2, 3, 5, 4, 7, 6])
-        obs_perm = np.concatenate((qpos_perm[skip:] - skip, nq + qvel_perm, gait))
-        obs_sign = np.concatenate((qpos_sign[skip:], qvel_sign, np.ones(8)))
+        last_step = nq + nv + 8 + np.arange(self.observe_last_step)  # a length: its own mirror
+        obs_perm = np.concatenate((qpos_perm[skip:] - skip, nq + qvel_perm, gait, last_step))
+        obs_sign = np.concatenate((qpos_sign[skip:], qvel_sign, np.ones(8 + len(last_step))))
         dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]  # every actuator drives one joint
         actuator_of_dof = {int(d): a for a, d in enumerate(dofs)}
         act_perm = np.array([actuator_of_dof[int(qvel_perm[d])] for d in dofs])
@@ -322,13 +328,11 @@ class LeggedEnv(WalkerEnv):
 
     def _observation(self) -> NDArray[np.float32]:
         gait = self.gait
+        flags = _STANCE_FLAGS[gait.stance]
+        if self.observe_last_step:
+            flags += (self._rewards.last_jump,)
         return np.concatenate(
-            (
-                self._observed_qpos,
-                self._qvel,
-                gait.state + gait.contacts,
-                _STANCE_FLAGS[gait.stance],
-            ),
+            (self._observed_qpos, self._qvel, gait.state + gait.contacts, flags),
             dtype=np.float32,
         )
 

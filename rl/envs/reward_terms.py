@@ -258,6 +258,12 @@ class RewardTerms:
         self._landings = list(state["landings"])
         self._orthant.load_state_dict(state["orthant"])
 
+    @property
+    def last_jump(self) -> float:
+        """The last touchdown's jump, the landing foot's advance over the other (m; 0 before
+        the first), which `step` and `symmetry` compare the next touchdown with."""
+        return 0.0 if self._prev_jump is None else self._prev_jump
+
     def reset(self, state: tuple[float, float, float, float], hip_x: float) -> None:
         self._orthant.reset(state)
         self._prev_action = None
