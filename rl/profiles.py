@@ -214,6 +214,9 @@ _INFANT_PLANAR = RobotProfile(
     # seeds in the band from 1 to 2 (at 0.5: 0.20, 1 of 5; at 2.0 3 of 5 hopped; infant_planar.md,
     # "Against the limp").
     gait_rewards={**_GAIT_TERMS, "symmetry": 1.0},
+    # The last touchdown's jump in the observation (`observe_last_step`, which makes `step` and
+    # `symmetry` Markov in it) did not help: 3.71 m, success 70 %, 0 of 5 in the band (5 seeds,
+    # 2c8798d; infant_planar.md, "The last step in the observation").
     env_kwargs={
         "reset_noise_scale": 0.02,
         "action_mode": "position",
