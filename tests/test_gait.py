@@ -20,6 +20,7 @@ from rl.learning.evaluation import (
     band_verdict,
     evaluate_policy,
     gait_figures,
+    selection_rank,
     summarise,
 )
 from rl.profiles import PROFILES, GaitBand
@@ -212,6 +213,28 @@ def test_nan_figures_fail_their_criteria():
     standing = Rollout(distance=0.0, duration=10.0)
     verdict = band_verdict(summarise([standing], 10.9, TODDLER, 10.0), TODDLER)
     assert {"cadence", "step_length", "success"} <= set(verdict["failed"])
+
+
+def test_the_best_policy_is_the_one_in_the_band_before_the_one_that_falls_least():
+    def summary(success: float, failed: list[str], distance: float) -> dict:
+        falls = round(20 * (1 - success))
+        verdict = {"in_band": not failed, "failed": failed}
+        return {
+            "falls": falls,
+            "episodes": 20,
+            "success_rate": success,
+            "distance_10s": distance,
+            **verdict,
+        }
+
+    limp = summary(1.0, ["length_symmetry"], 6.0)  # every start, but limping
+    walk = summary(0.9, [], 4.0)  # in the band, its success at the band's least
+    scurry = summary(1.0, ["cadence", "step_length"], 7.0)
+    ranked = sorted((limp, walk, scurry), key=selection_rank, reverse=True)
+    assert ranked == [walk, limp, scurry]
+    assert selection_rank(summary(0.0, ["success"], 0.0)) == (-math.inf,)
+    no_band = {"falls": 1, "episodes": 5, "success_rate": 0.8, "distance_10s": 3.0}
+    assert selection_rank(no_band) == (0.0, 0.8, 0, 3.0)
 
 
 def test_push_is_one_impulse_per_episode():

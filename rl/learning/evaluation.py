@@ -373,12 +373,18 @@ def progress_columns(summary: dict[str, Any]) -> dict[str, Any]:
 
 
 def selection_rank(summary: dict[str, Any]) -> tuple[float, ...]:
-    """How a `summarise` result ranks for keeping a best policy: success rate, then the gait
-    band's criteria met (none without a band), then the median distance; a policy that falls
-    from every start ranks below all others."""
+    """How a `summarise` result ranks for keeping a best policy: inside the gait band first
+    (the gait is the product; the band asks for its success rate too), then the success rate,
+    the band's criteria met (none without a band) and the median distance; a policy that
+    falls from every start ranks below all others."""
     if summary["falls"] == summary["episodes"]:
         return (-math.inf,)
-    return (summary["success_rate"], -len(summary.get("failed", ())), summary["distance_10s"])
+    return (
+        float(summary.get("in_band", False)),
+        summary["success_rate"],
+        -len(summary.get("failed", ())),
+        summary["distance_10s"],
+    )
 
 
 def band_verdict(summary: dict[str, Any], band: GaitBand) -> dict[str, Any]:
