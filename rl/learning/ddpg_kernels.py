@@ -205,7 +205,10 @@ class FixedBatchPass:
             if extra_grad and i == self.join:
                 torch.bmm(g, w[:, :, n_main:], out=self._grad_extra)
             if i > lowest:
-                grad = torch.bmm(g, w[:, :, :n_main], out=self._grad_main[i])
+                # a one-column layer's (the critic's output) is an outer product: mul rounds
+                # it as bmm does, a third of the time
+                product = torch.mul if w.shape[1] == 1 else torch.bmm
+                grad = product(g, w[:, :, :n_main], out=self._grad_main[i])
                 # ReLU's backward: pass the gradient where the layer's input (a ReLU output) > 0.
                 g = torch.ops.aten.threshold_backward.grad_input(
                     grad, self._main[i], 0.0, grad_input=grad
