@@ -224,12 +224,14 @@ _INFANT_PLANAR = RobotProfile(
         "reward_targets": {"target_speed": 0.45, "target_step": 0.18, "target_swing": 0.2},
     },
     mirror=True,
-    # No mirror loss on the actor. Yu, Turk & Liu's (weight 4) took the step-length symmetry
-    # index from a median 0.40 to 0.15 over 5 seeds, by hopping: 12 of the 14 policies trained
-    # with it land both feet together (interlimb phase 0), and with the swing counted only while
-    # the other foot is down 5 of 5 still hopped at 165k steps. Without it (5 seeds, 500k
-    # steps, 1c8baba) none hops: phases 0.31-0.40, median 5.31 m, success 80 % of 20 starts,
-    # though with 16 % of the time in flight (infant_planar.md, "Against the hop").
+    # Yu, Turk & Liu's mirror loss on the actor, at a quarter of their weight and only once the
+    # gaits exist. From the start (weight 4) it made the infant hop: 12 of 14 policies landed
+    # both feet together (infant_planar.md, "Against the hop"); at 4 from 250k steps it broke
+    # the gaits (0 of 5 in the band, "The mirror loss switched on late"). At 1 from 250k (5
+    # seeds, 831a03e) it made the limps symmetric: length symmetry index 0.17 -> 0.06, success
+    # 90 % -> 100 % of 20 starts, pushed 100 %, 4 of 5 seeds in the band against 1 of 5 without
+    # it on the same machine ("A gentle mirror loss, late").
+    learner={"mirror_loss": 1.0, "mirror_loss_start": 250_000},
     gait_band=_TODDLER,
     # Every infant round of the logs withdrew the help linearly over the first 50k of 500k
     # steps (its commands give it as --schedule linear --withdraw-steps 50000).
@@ -264,9 +266,10 @@ _INFANT_3D = replace(
     # them. `symmetry` came after and is untried in 3D.
     gait_rewards={**_GAIT_TERMS, "alive": 0.1, "swing": 2.0, "width": 0.05, "heading": 0.05},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
-    # The 3D rounds of infant_3d.md had the mirror loss too, and hopped (4 of 4); without it a scout
-    # (3 seeds, 1M steps, help gone at 200k) had no walker (infant_planar.md, "Against the hop").
-    learner={**_INFANT_PLANAR.learner, "gaussian_sigma": 0.05},
+    # The 3D rounds of infant_3d.md had the mirror loss from the start (weight 4), and hopped (4
+    # of 4); without it a scout (3 seeds, 1M steps, help gone at 200k) had no walker
+    # (infant_planar.md, "Against the hop"). The plane's gentle late loss is untried in 3D.
+    learner={"gaussian_sigma": 0.05},
     x0=(0.0, 1.0),
     withdraw=0.2,
 )

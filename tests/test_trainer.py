@@ -279,7 +279,8 @@ def test_distance_reward_is_paid_as_the_robot_needs():
 
 def test_the_profile_chooses_the_learner_and_the_options_override_it(tmp_path, capsys):
     assert TrainConfig(robot="compass").ddpg == DDPGConfig(hidden=(64, 64))
-    assert TrainConfig(robot="infant-planar").ddpg == DDPGConfig(hidden=(64, 64))
+    planar = DDPGConfig(hidden=(64, 64), mirror_loss=1.0, mirror_loss_start=250_000)
+    assert TrainConfig(robot="infant-planar").ddpg == planar
     infant = TrainConfig(robot="infant").ddpg
     assert infant == DDPGConfig(hidden=(64, 64), gaussian_sigma=0.05)
     td3 = default_learner("infant", td3=True, hidden=(16, 16))
