@@ -637,7 +637,7 @@ def _add_learner_options(parser: argparse.ArgumentParser) -> None:
         type=int,
         metavar="STEPS",
         help="environment steps before which the mirror loss is off, so that a seed finds a "
-        "gait first (default: 0)",
+        "gait first (default: the robot's profile, e.g. 250000 for infant-planar; else 0)",
     )
 
 
