@@ -116,6 +116,8 @@ def test_seed_lists():
     for bad in ("3-1", "a", "", "0", "1,1", "-2", "1,"):
         with pytest.raises(SeedListError):
             parse_seeds(bad)
+    with pytest.raises(SeedListError, match="seed 0 alone is 1 or 0-0"):
+        parse_seeds("0")
 
 
 @pytest.mark.parametrize("seeds", ["3-1", "a", ""])

@@ -426,6 +426,10 @@ def test_a_resume_on_other_library_versions_is_flagged_in_one_line(tmp_path, cap
     assert code == 0 and f"guidewalk: warning: {tmp_path} resumes at step 600" in err
     assert f"(mujoco 3.0.0 -> {mujoco.__version__})" in err
     assert [s["step"] for s in json.loads(path.read_text())] == [0, 600]
+    # a finished run "resumed" trains no further: no warning, no session
+    assert guidewalk.main(["train", "--steps", "900", "--out", str(tmp_path), "--resume"]) == 0
+    assert "resumes at step" not in capsys.readouterr().err
+    assert [s["step"] for s in json.loads(path.read_text())] == [0, 600]
     train(tiny(300), tmp_path, progress=False, overwrite=True)  # a new run: one session again
     assert len(json.loads(path.read_text())) == 1
 

@@ -331,6 +331,8 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
     learner = DDPGBatch([t.agent for t in trainers])
     for t in trainers:
         t.run_dir.write_config(t.config.to_dict())
+        if t.step >= t.config.steps:  # a finished run trains no further: no session to record
+            continue
         changed = t.run_dir.record_session(t.step)
         if changed:
             warnings.warn(
@@ -397,6 +399,8 @@ def parse_seeds(text: str) -> tuple[int, ...]:
     problem = f"seeds are N (0..N-1), A-B (A <= B) or a comma list such as 0,2,5; got {text!r}"
     text = text.strip()
     if text.isdigit():
+        if int(text) == 0:
+            raise SeedListError(f"{problem}: N counts seeds, so seed 0 alone is 1 or 0-0")
         seeds: list[int] = list(range(int(text)))
     else:
         seeds = []
