@@ -67,20 +67,39 @@ def test_actuated_mujoco_compass_follows_the_analytic_walker(action):
     assert env.data.time == pytest.approx(t[-1], abs=0.011)
 
 
-def test_virtual_gravity_walks_as_far_in_mujoco_as_in_the_analytic_model():
-    """Asano's virtual gravity (controllers) over Harnack's 10-s episode: the analytic hybrid
-    model gets 7.65 m in 13 steps (`walk_distance_10s`, REFERENCES: 7.65 m)."""
+def _virtual_gravity_episode(env: CompassEnv) -> list[dict]:
+    """The infos of Asano's virtual-gravity walker (controllers) over one episode of `env`."""
     from controllers.virtual_gravity import VirtualGravityController
 
     controller = VirtualGravityController(CompassWalker("harnack"))
-    env = CompassEnv("harnack")
     obs, _ = env.reset(seed=0)
+    infos = []
     for _ in range(1000):
         u = controller.actuator_torques(obs.astype(float))
         obs, _, terminated, truncated, info = env.step((u + 1.0).astype(np.float32))
+        infos.append(info)
         if terminated or truncated:
             break
     assert truncated and not terminated
+    return infos
+
+
+def test_virtual_gravity_walks_as_far_in_mujoco_as_in_the_analytic_model():
+    """Asano's virtual gravity over Harnack's 10-s episode: the analytic hybrid model gets
+    7.65 m in 13 steps (`walk_distance_10s`, REFERENCES: 7.65 m)."""
+    info = _virtual_gravity_episode(CompassEnv("harnack"))[-1]
     assert info["steps_taken"] == 13
     assert info["distance"] == pytest.approx(7.65, abs=0.05)
     assert info["cycle_adherence"] > 0.9
+
+
+def test_the_speed_and_step_terms_pay_the_passive_gait_by_default():
+    """The virtual-gravity gait is the passive one on the level: its 13 steps are paid almost in
+    full against the default 0.59-m target, half against 0.8 m; its hip, which vaults, keeps a
+    mean speed term of 0.68 against the passive gait's 0.79 m/s."""
+    for targets, paid in ((None, 12.74), ({"target_step": 0.8}, 6.92)):
+        env = CompassEnv("harnack", rewards={"speed": 1.0, "step": 1.0}, reward_targets=targets)
+        infos = _virtual_gravity_episode(env)
+        steps = [i["reward_step"] for i in infos if i["touchdown"]]
+        assert len(steps) == 13 and sum(steps) == pytest.approx(paid, abs=0.01)
+        assert np.mean([i["reward_speed"] for i in infos]) == pytest.approx(0.675, abs=0.005)

@@ -21,7 +21,11 @@ from robots.compass import (
     compass_params,
 )
 
-__all__ = ["HARNACK_START", "CompassEnv", "compass_mjcf"]
+__all__ = ["HARNACK_START", "PASSIVE_GAIT_TARGETS", "CompassEnv", "compass_mjcf"]
+
+PASSIVE_GAIT_TARGETS = {"target_speed": 0.5895 / 0.7485, "target_step": 0.5895}
+"""The `speed` and `step` terms' targets: the passive limit cycle's speed (m/s) and step (m) on
+Harnack's walker down a 0.07 rad slope, which the virtual-gravity baseline emulates on the level."""
 
 FOOT_FRICTION = 2.0
 """Sliding friction of the feet when they are held by contact (`pin_stance_foot=False`): high
@@ -126,8 +130,11 @@ class CompassEnv(WalkerEnv):
 
     ## Rewards
     Chosen by `rewards={name: weight}` among `or`, `for`, `alive`, `fall`, `jerk`, `energy`,
-    `distance` and `progress` (see `rl.envs.reward_terms`; penalties are negative terms, so weights
-    are positive).
+    `distance`, `progress`, `speed`, `step` and `symmetry` (see `rl.envs.reward_terms`; penalties
+    are negative terms, so weights are positive). `reward_targets` sets the targets of `speed` and
+    `step` (`target_speed`, `target_step`), by default the passive gait's on Harnack's walker
+    (`PASSIVE_GAIT_TARGETS`: 0.5895 m steps every 0.7485 s, `guidewalk analyze compass --params
+    harnack --slope 0.07`).
     The default is Harnack et al.'s: 0.01 r_or - 0.001 |a_t - a_(t-1)|^2 - 10 [fall]
     + 1 [final stance-foot distance, at the last step]. `info["reward_<name>"]` holds each
     term's weighted contribution at every step.
@@ -177,6 +184,7 @@ class CompassEnv(WalkerEnv):
         episode_duration: float = 10.0,
         friction: float = FOOT_FRICTION,
         pin_stance_foot: bool = True,
+        reward_targets: Mapping[str, float] | None = None,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
@@ -223,6 +231,7 @@ class CompassEnv(WalkerEnv):
                 "azimuth": 90.0,
                 "lookat": np.array([0.0, 0.0, 0.5]),
             },
+            reward_targets={**PASSIVE_GAIT_TARGETS, **(reward_targets or {})},
         )
         self._foot_geoms = tuple(
             mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"foot_{leg}") for leg in "ab"
