@@ -305,6 +305,14 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 # With 10 % instead, seed 1 walked at best 4.4 m rather than 9.9 m (mujoco 4.0).
                 warmup=0.05,
                 walking_threshold=7.65,  # the virtual-gravity walker's (guidewalk baseline)
+                # Harnack's reward pays the distance at the episode's end, which a learner
+                # discounting by 0.99 at 100 Hz barely sees: DDPG p+or's gaits stepped at the
+                # passive gait's length but too slowly (seeds 0-4: 5.11, 9.87, 3.79, 7.77, 3.19 m,
+                # 1 of 5 in the band; README). Paid densely, the passive gait's speed (0.79 m/s,
+                # `rl.envs.compass.PASSIVE_GAIT_TARGETS`) at 0.03 a step gave 6.65, 6.83, 7.80,
+                # 10.27, 9.41 m, all from 20 of 20 starts, 4 of 5 in the band; at 0.01, 6.60 m
+                # median and 3 of 5; the distance paid as it accrues (`progress`), 5.53 m, 2 of 5.
+                gait_rewards={"speed": 0.03},
                 # Trained from one start, the learners' gaits held from that start only: with
                 # the evaluation's start noise, p+or's best policies (100k steps, DDPG and TD3)
                 # fell from all 5 starts in all but one evaluation on seeds 0-2. The

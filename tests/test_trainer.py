@@ -267,8 +267,8 @@ def test_the_profile_sets_the_help_and_the_options_override_it():
 
 def test_distance_reward_is_paid_as_the_robot_needs():
     harnack = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "distance": 1.0}
-    assert TrainConfig(robot="compass").weights() == harnack
-    progress = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "progress": 1.0}
+    assert TrainConfig(robot="compass").weights() == {**harnack, "speed": 0.03}
+    progress = {"or": 0.01, "jerk": 0.001, "fall": 10.0, "progress": 1.0, "speed": 0.03}
     terms = {"speed": 0.05, "step": 1.0, "swing": 0.5, "flight": 0.1, "symmetry": 1.0}
     gait = {"or": 0.01, "jerk": 0.001, "fall": 10.0, **terms}
     assert TrainConfig(robot="infant-planar").weights() == gait
