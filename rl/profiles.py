@@ -310,8 +310,9 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 # passive gait's length but too slowly (seeds 0-4: 5.11, 9.87, 3.79, 7.77, 3.19 m,
                 # 1 of 5 in the band; README). Paid densely, the passive gait's speed (0.79 m/s,
                 # `rl.envs.compass.PASSIVE_GAIT_TARGETS`) at 0.03 a step gave 6.65, 6.83, 7.80,
-                # 10.27, 9.41 m, all from 20 of 20 starts, 4 of 5 in the band; at 0.01, 6.60 m
-                # median and 3 of 5; the distance paid as it accrues (`progress`), 5.53 m, 2 of 5.
+                # 10.27, 9.41 m, all from 20 of 20 starts, 4 of 5 in the band (seeds 5-9: median
+                # 7.13 m, 3 of 5; over 10 seeds 7.28 m and 7 in the band, against 5.15 m and 3);
+                # at 0.01, 6.60 m and 3 of 5; the distance paid as it accrues, 5.53 m, 2 of 5.
                 gait_rewards={"speed": 0.03},
                 # Trained from one start, the learners' gaits held from that start only: with
                 # the evaluation's start noise, p+or's best policies (100k steps, DDPG and TD3)
