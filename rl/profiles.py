@@ -17,6 +17,7 @@ from types import MappingProxyType
 from typing import Any
 
 from robots.registry import ROBOTS
+from toolbox.compass import HARNACK_PASSIVE_PERIOD, HARNACK_PASSIVE_STEP
 from toolbox.errors import GuidewalkError
 
 __all__ = ["PROFILES", "GaitBand", "Legs", "NoProfileError", "RobotProfile", "profile"]
@@ -321,8 +322,8 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 env_kwargs={"reset_noise_scale": 0.02},
                 gait_band=GaitBand(
                     leg_length=1.0,
-                    step_length=(0.8 * 0.5895, 1.2 * 0.5895),
-                    step_period=(0.8 * 0.7485, 1.2 * 0.7485),
+                    step_length=(0.8 * HARNACK_PASSIVE_STEP, 1.2 * HARNACK_PASSIVE_STEP),
+                    step_period=(0.8 * HARNACK_PASSIVE_PERIOD, 1.2 * HARNACK_PASSIVE_PERIOD),
                     sources="within 20 % of the passive gait that the virtual-gravity baseline "
                     "emulates: `guidewalk analyze compass --params harnack --slope 0.07` gives "
                     "step length 0.5895 m and period 0.7485 s",

@@ -22,7 +22,14 @@ import pinocchio as pin
 from robots.compass import CompassParams, compass_description, compass_params
 from toolbox.symbolic import SymbolicDynamics
 
-__all__ = ["CompassWalker", "ImpactResult"]
+__all__ = ["HARNACK_PASSIVE_PERIOD", "HARNACK_PASSIVE_STEP", "CompassWalker", "ImpactResult"]
+
+HARNACK_PASSIVE_STEP = 0.5895
+"""Step length (m) of Harnack's walker's passive limit cycle down a 0.07 rad slope
+(`guidewalk analyze compass --params harnack --slope 0.07`), the gait the virtual-gravity
+baseline emulates on the level."""
+HARNACK_PASSIVE_PERIOD = 0.7485
+"""Step period (s) of the same cycle."""
 
 
 @dataclass(frozen=True)

@@ -20,12 +20,16 @@ from robots.compass import (
     compass_description,
     compass_params,
 )
+from toolbox.compass import HARNACK_PASSIVE_PERIOD, HARNACK_PASSIVE_STEP
 
 __all__ = ["HARNACK_START", "PASSIVE_GAIT_TARGETS", "CompassEnv", "compass_mjcf"]
 
-PASSIVE_GAIT_TARGETS = {"target_speed": 0.5895 / 0.7485, "target_step": 0.5895}
+PASSIVE_GAIT_TARGETS = {
+    "target_speed": HARNACK_PASSIVE_STEP / HARNACK_PASSIVE_PERIOD,
+    "target_step": HARNACK_PASSIVE_STEP,
+}
 """The `speed` and `step` terms' targets: the passive limit cycle's speed (m/s) and step (m) on
-Harnack's walker down a 0.07 rad slope, which the virtual-gravity baseline emulates on the level."""
+Harnack's walker (`toolbox.compass`)."""
 
 FOOT_FRICTION = 2.0
 """Sliding friction of the feet when they are held by contact (`pin_stance_foot=False`): high
