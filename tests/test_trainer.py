@@ -411,7 +411,7 @@ def test_a_run_keeps_its_environment_when_the_profile_changes():
     assert TrainConfig(robot="infant-planar").resolved().env_kwargs["control_step"] == 0.02
 
 
-def test_a_resume_on_other_library_versions_is_flagged_in_one_line(tmp_path, capsys):
+def test_a_resume_on_other_library_versions_is_flagged_in_one_line(tmp_path, capsys, monkeypatch):
     import mujoco
 
     train(tiny(600), tmp_path, progress=False)
@@ -426,10 +426,21 @@ def test_a_resume_on_other_library_versions_is_flagged_in_one_line(tmp_path, cap
     assert code == 0 and f"guidewalk: warning: {tmp_path} resumes at step 600" in err
     assert f"(mujoco 3.0.0 -> {mujoco.__version__})" in err
     assert [s["step"] for s in json.loads(path.read_text())] == [0, 600]
-    # a finished run "resumed" trains no further: no warning, no session
+    # a finished, selected run "resumed" trains no further: no warning, no session, and its
+    # final selection stands (a run that ended before its selection gets one)
+    RunDir(tmp_path).write_selection([{"step": 900, "chosen": True}])
+
+    def no_selection(trainer):
+        raise AssertionError(f"selected again: {trainer.run_dir.path}")
+
+    monkeypatch.setattr(Trainer, "select_best", no_selection)
     assert guidewalk.main(["train", "--steps", "900", "--out", str(tmp_path), "--resume"]) == 0
     assert "resumes at step" not in capsys.readouterr().err
     assert [s["step"] for s in json.loads(path.read_text())] == [0, 600]
+    (tmp_path / RunDir.SELECTION).unlink()
+    with pytest.raises(AssertionError, match="selected again"):
+        guidewalk.main(["train", "--steps", "900", "--out", str(tmp_path), "--resume"])
+    monkeypatch.undo()
     train(tiny(300), tmp_path, progress=False, overwrite=True)  # a new run: one session again
     assert len(json.loads(path.read_text())) == 1
 

@@ -329,6 +329,10 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
     timing columns see the batch. Returns each run's last evaluation ({} if it had no steps
     left)."""
     learner = DDPGBatch([t.agent for t in trainers])
+    settled = [
+        t.step >= t.config.steps and (t.run_dir / RunDir.SELECTION).exists() for t in trainers
+    ]
+    """Per run, whether it was finished and selected before: its final selection stands."""
     for t in trainers:
         t.run_dir.write_config(t.config.to_dict())
         if t.step >= t.config.steps:  # a finished run trains no further: no session to record
@@ -380,9 +384,10 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
                 c = t.config
                 if t.step % c.checkpoint_every < c.eval_every or t.step >= c.steps:
                     t.save_checkpoint()
-    for t in trainers:
-        t.agent.save(t.run_dir.policy_path())
-        t.select_best()
+    for t, done in zip(trainers, settled, strict=True):
+        if not done:
+            t.agent.save(t.run_dir.policy_path())
+            t.select_best()
     return last
 
 
