@@ -350,8 +350,10 @@ def test_experiment_resume_takes_in_a_models_runs_and_trains_the_rest(tmp_path):
     assert summary["table"]["or"]["falls"]["n"] == 1
     with pytest.raises(ExperimentResumeError, match="differs in refill"):
         run_experiment(tiny(300, refill=123), 1, tmp_path, models=("or",), resume=True)
-    with pytest.raises(ExperimentResumeError, match="some seeds only"):
-        run_experiment(tiny(300), 2, tmp_path, models=("or",), resume=True)
+    grown = run_experiment(tiny(300), 2, tmp_path, models=("or",), resume=True)  # a 2nd seed
+    assert (tmp_path / "or" / "seed0" / "policy.pt").read_bytes() == before
+    assert json.loads((tmp_path / "or" / "seed1" / "config.json").read_text())["seed"] == 1
+    assert grown["table"]["or"]["falls"]["n"] == 2
     with pytest.raises(ValueError, match="choose one"):
         run_experiment(tiny(300), 1, tmp_path, resume=True, overwrite=True)
 

@@ -207,8 +207,8 @@ def register(
         "--resume",
         action="store_true",
         help="continue the runs that --out holds (from their checkpoints to --steps; finished "
-        "ones are evaluated again) and train the rest, e.g. an interrupted experiment, or a "
-        "model's runs made by `train --seeds` with the same options",
+        "ones are evaluated again) and train the rest: an interrupted experiment, a model's "
+        "runs made by `train --seeds` with the same options, or more seeds than --out holds",
     )
     experiment.set_defaults(run=_experiment, render=_render_experiment)
 

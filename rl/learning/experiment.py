@@ -110,21 +110,15 @@ class ExperimentResumeError(ValueError):
     """Runs in an experiment's folder that `resume` cannot continue."""
 
 
-def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> bool:
-    """Whether the folder `out` holds this model's runs of `seeds` to continue (True) or none
-    of them (False); ExperimentResumeError if it holds some only, or a run whose configuration
-    is not `config` with its seed (but for `RESUMABLE` fields)."""
-    folders = [RunDir(RunDir.seed_folder(out, seed)) for seed in seeds]
-    held = [folder.holds_run() for folder in folders]
-    if not any(held):
-        return False
-    if not all(held):
-        missing = [str(seed) for seed, h in zip(seeds, held, strict=True) if not h]
-        raise ExperimentResumeError(
-            f"{out} holds runs of some seeds only (none of {', '.join(missing)}); "
-            f"resume needs all or none of a model's seeds"
-        )
-    for seed, folder in zip(seeds, folders, strict=True):
+def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> tuple[int, ...]:
+    """Those of `seeds` whose runs the folder `out` holds, to continue (the others train
+    afresh); ExperimentResumeError for a held run whose configuration is not `config` with its
+    seed (but for `RESUMABLE` fields)."""
+    held = []
+    for seed in seeds:
+        folder = RunDir(RunDir.seed_folder(out, seed))
+        if not folder.holds_run():
+            continue
         if folder.is_sb3() and not folder.policy_path().exists():
             raise ExperimentResumeError(
                 f"{folder.path} holds an unfinished SB3 run, which cannot resume; "
@@ -138,7 +132,8 @@ def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> bool:
                 f"{folder.path} holds a run of another configuration (differs in "
                 f"{', '.join(differ)}); move it away or use --overwrite"
             )
-    return True
+        held.append(seed)
+    return tuple(held)
 
 
 def run_experiment(
@@ -174,8 +169,9 @@ def run_experiment(
         Continue the runs that the folders hold, from their checkpoints to `base.steps` (a
         finished run is only evaluated again), and train the rest: an interrupted experiment
         goes on, and a model's runs made earlier with the same configuration (`guidewalk train
-        --seeds`) join it. ExperimentResumeError, before anything trains, for a model that
-        holds runs of some of its seeds only or of another configuration.
+        --seeds`) join it, be they all its seeds or some (a 5-seed experiment grows to 10).
+        ExperimentResumeError, before anything trains, for a held run of another
+        configuration.
     """
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, got {seeds}")
@@ -192,8 +188,11 @@ def run_experiment(
         sb3 = model in BASELINES
         together = batch and not sb3  # SB3 trains one learner at a time
         for group in [tuple(range(seeds))] if together else [(seed,) for seed in range(seeds)]:
-            held = resume and _held(config, group, folder)
-            jobs.append((model, group, config, str(folder), held, sb3))
+            held = _held(config, group, folder) if resume else ()
+            fresh = tuple(seed for seed in group if seed not in held)
+            for part, resumed in ((held, True), (fresh, False)):
+                if part:
+                    jobs.append((model, part, config, str(folder), resumed, sb3))
     if not overwrite:  # refuses a folder that holds a run, before anything trains
         RunDir.create_all(
             RunDir.seed_folder(path, seed)
