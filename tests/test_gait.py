@@ -234,7 +234,10 @@ def test_the_best_policy_is_the_one_in_the_band_before_the_one_that_falls_least(
     assert ranked == [walk, limp, scurry]
     assert selection_rank(summary(0.0, ["success"], 0.0)) == (-math.inf,)
     no_band = {"falls": 1, "episodes": 5, "success_rate": 0.8, "distance_10s": 3.0}
-    assert selection_rank(no_band) == (0.0, 0.8, 0, 3.0)
+    assert selection_rank(no_band) == (0.0, 0.8, 1.0, 0, 3.0)
+    backward = {**summary(0.0, ["speed", "success"], -4.6), "falls": 0}  # never falls
+    forward = {**summary(0.0, ["speed", "cadence", "step_length", "success"], 1.5), "falls": 15}
+    assert max((backward, forward), key=selection_rank) is forward
 
 
 def test_push_is_one_impulse_per_episode():

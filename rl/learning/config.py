@@ -127,8 +127,9 @@ class TrainConfig:
     eval_episodes: int = 5
     """Unassisted evaluation rollouts after each iteration, from perturbed starts (the
     profile's `eval_reset_noise`): their median distance is the learning curve, and the best
-    policy is the one inside the gait band, then with the highest success rate, the most
-    gait-band criteria met and the farthest median distance (`selection_rank`)."""
+    policy is the one inside the gait band, then with the highest success rate, walking
+    forward, the most gait-band criteria met and the farthest median distance
+    (`selection_rank`)."""
     trial_episodes: int = 1
     """Rollouts per curriculum trial point."""
     select_top: int = 5

@@ -375,13 +375,18 @@ def progress_columns(summary: dict[str, Any]) -> dict[str, Any]:
 def selection_rank(summary: dict[str, Any]) -> tuple[float, ...]:
     """How a `summarise` result ranks for keeping a best policy: inside the gait band first
     (the gait is the product; the band asks for its success rate too), then the success rate,
-    the band's criteria met (none without a band) and the median distance; a policy that
-    falls from every start ranks below all others."""
+    whether the median walk goes forward, the band's criteria met (none without a band) and
+    the median distance; a policy that falls from every start ranks below all others.
+
+    Forward before the criteria: a policy that walks backwards without a fall meets more of
+    them than one that falls walking forward (the backward walk's figures are a gait's, the
+    falls' are NaN), and was kept as an infant's best (p+for, seed 3, README)."""
     if summary["falls"] == summary["episodes"]:
         return (-math.inf,)
     return (
         float(summary.get("in_band", False)),
         summary["success_rate"],
+        float(summary["distance_10s"] > 0),
         -len(summary.get("failed", ())),
         summary["distance_10s"],
     )
