@@ -115,6 +115,9 @@ def test_sb3_is_a_fifth_row_whose_runs_read_as_any(tmp_path):
     assert (run / "policy.zip").exists() and not (run / "policy.pt").exists()
     config = json.loads((run / "config.json").read_text())
     assert config["parent"] == "none" and config["learner"] == "sb3-td3"
+    # it records SB3's learner, not guidewalk's: no mirrored transitions, no mirror loss
+    assert not config["mirror"] and config["ddpg"]["mirror_loss"] == 0
+    assert config["ddpg"]["twin_critics"] and config["ddpg"]["learning_starts"] == 1000
     steps = [int(row["step"]) for row in RunDir(run).read_progress()]
     assert steps == [400, 800, 1200]  # the trainer's evaluations, at its steps
     distances = []

@@ -29,7 +29,7 @@ from matplotlib.figure import Figure
 from rl.learning.config import TrainConfig
 from rl.learning.evaluation import evaluate_seeds
 from rl.learning.run_dir import RunDir
-from rl.learning.sb3_baseline import train_sb3_td3
+from rl.learning.sb3_baseline import sb3_config, train_sb3_td3
 from rl.learning.seed_stats import bootstrap_median, describe, mann_whitney
 from rl.learning.trainer import train_seeds
 from rl.profiles import profile
@@ -186,6 +186,7 @@ def run_experiment(
     for model in models:
         config, folder = replace(base, **known[model]), out / model
         sb3 = model in BASELINES
+        config = sb3_config(config) if sb3 else config  # what its config.json records
         together = batch and not sb3  # SB3 trains one learner at a time
         for group in [tuple(range(seeds))] if together else [(seed,) for seed in range(seeds)]:
             held = _held(config, group, folder) if resume else ()

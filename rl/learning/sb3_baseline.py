@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from rl.learning.config import TrainConfig, env_description, make_env
+from rl.learning.ddpg import DDPGConfig
 from rl.learning.evaluation import (
     Candidates,
     evaluate_policy,
@@ -34,14 +35,28 @@ from rl.learning.evaluation import (
 )
 from rl.learning.run_dir import RunDir
 
-__all__ = ["SB3_TD3", "train_sb3_td3"]
+__all__ = ["sb3_config", "train_sb3_td3"]
 
-SB3_TD3 = {"learning_starts": 1000, "batch_size": 256, "noise": 0.1}
-"""SB3 TD3's settings here: its defaults, with Gaussian exploration noise of 0.1."""
+
+def sb3_config(config: TrainConfig) -> TrainConfig:
+    """`config` as SB3's TD3 trains it, and as its run's config.json records it: no parent, no
+    mirrored transitions, and SB3 TD3's defaults in guidewalk's terms (twin critics, target
+    noise 0.2, policy delay 2, learning_starts 1000, batch 256, fan-in init, no mirror loss)
+    with Gaussian exploration noise of 0.1 and the configuration's hidden layers."""
+    learner = DDPGConfig.td3(
+        hidden=config.ddpg.hidden,
+        final_init=None,
+        learning_starts=1000,
+        batch_size=256,
+        noise="gaussian",
+        gaussian_sigma=0.1,
+        torch_threads=config.ddpg.torch_threads,
+    )
+    return replace(config, parent="none", mirror=False, ddpg=learner)
 
 
 def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False) -> dict[str, Any]:
-    """Train SB3's TD3 for `config.steps` on `config`'s environment without a parent, into the
+    """Train SB3's TD3 (`sb3_config`) for `config.steps` on `config`'s environment, into the
     run folder `out`; returns the last evaluation's progress row."""
     try:
         from stable_baselines3 import TD3
@@ -52,20 +67,22 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
         raise ValueError("SB3's TD3 needs stable-baselines3 (the dev extra)") from None
     from controllers.parent import body_properties
 
-    config = replace(config, parent="none").resolved()
+    config = sb3_config(config).resolved()
+    learner = config.ddpg
     run = RunDir.create(out, overwrite)
     run.write_config({**config.to_dict(), "learner": RunDir.SB3_LEARNER})
     run.record_session(0)
-    torch.set_num_threads(config.ddpg.torch_threads)
+    torch.set_num_threads(learner.torch_threads)
     env = make_env(config)
     act_dim = env.action_space.shape[0]
+    sigma = learner.gaussian_sigma * np.ones(act_dim)
     model = TD3(
         "MlpPolicy",
         env,
-        learning_starts=SB3_TD3["learning_starts"],
-        batch_size=SB3_TD3["batch_size"],
-        action_noise=NormalActionNoise(np.zeros(act_dim), SB3_TD3["noise"] * np.ones(act_dim)),
-        policy_kwargs={"net_arch": list(config.ddpg.hidden)},
+        learning_starts=learner.learning_starts,
+        batch_size=learner.batch_size,
+        action_noise=NormalActionNoise(np.zeros(act_dim), sigma),
+        policy_kwargs={"net_arch": list(learner.hidden)},
         seed=config.seed,
         device="cpu",
         verbose=0,
