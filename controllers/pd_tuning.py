@@ -12,6 +12,7 @@ are python-control's.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import Literal
@@ -114,7 +115,7 @@ class TunedAxis:
             "mass": self.mass,
             "loop": self.loop,
             "spec": asdict(self.spec),
-            "achieved": self.achieved,
+            "achieved": dict(self.achieved),  # a copy: tunings are cached (`tune_axis`)
         }
 
 
@@ -124,10 +125,14 @@ def closed_loop(loop: LoopKind, mass: float, kp: float, kd: float) -> ct.Transfe
     return ct.feedback(ct.tf([kd, kp], [1.0]) * plant, 1)
 
 
+@functools.cache
 def tune_axis(
     name: str, loop: LoopKind, mass: float, weight: float, spec: LoopSpec, bisections: int = 30
 ) -> TunedAxis:
     """Softest PD gains meeting `spec`; raises InfeasibleSpecification naming what binds.
+
+    Cached: the same plant and specification tune to the same gains, and each learner of a
+    batch of seeds (a robot's six axes, about 6 s in 3D) and most tests ask again.
 
     The settling constraint is imposed as a pole decay rate; the rate is then bisected until
     python-control's 2 % settling time of the exact loop just meets the specification (it is

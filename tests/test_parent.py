@@ -24,6 +24,18 @@ def test_critically_damped_pd_loop_overshoots_by_e_to_the_minus_two():
     assert axis.kd == pytest.approx(2 * math.sqrt(axis.kp * MASS), rel=1e-6)
 
 
+def test_a_tuning_asked_again_is_not_solved_again():
+    spec = LoopSpec(settling_time=0.7)
+    first = tune_axis("height", "position", MASS, WEIGHT, spec)
+    solves = tune_axis.cache_info().misses
+    assert tune_axis("height", "position", MASS, WEIGHT, spec) is first
+    assert tune_axis.cache_info().misses == solves
+    heavier = tune_axis("height", "position", 2 * MASS, 2 * WEIGHT, spec)
+    assert heavier.kp == pytest.approx(2 * first.kp, rel=1e-6)  # kp/m sets the poles
+    first.summary()["achieved"].clear()  # a caller's copy; the cached tuning keeps its figures
+    assert first.achieved
+
+
 @pytest.mark.parametrize("zeta", [0.5, 0.7, 1.0, 1.5])
 @pytest.mark.parametrize("settling", [0.3, 1.0])
 def test_tuned_position_loop_meets_its_specification(zeta, settling):
