@@ -1,15 +1,15 @@
 """Stable-Baselines3's TD3 as a run: what a user would pick instead of guidewalk's learner.
 
-It trains on the run's environment, reward and budget without a parent, at the sizes a user
-would pick for the task: the configuration's hidden layers, Gaussian noise 0.1, batch 256,
-learning_starts 1000, SB3's other defaults. Every `eval_every` steps it is evaluated
-unassisted as guidewalk's trainer evaluates (`eval_episodes` perturbed starts, the same start
-seeds), and its best policy chosen by the trainer's rule (`selection_rank`, then the final
-selection of `Candidates`). The run folder is guidewalk's (`RunDir`: config.json, saying
-"learner": "sb3-td3", provenance.json, progress.csv, selection.json) with SB3's own policy
-files, policy.zip and best_policy.zip, so that `guidewalk evaluate` and `view` and the
-experiment's table read it as any run. SB3's runs do not resume: a checkpoint would need its
-replay buffer.
+It trains on the run's environment, reward and budget without a parent or mirrored
+transitions, at the sizes a user would pick for the task: the configuration's hidden layers,
+Gaussian noise 0.1, batch 256, learning_starts 1000, SB3's other defaults (`sb3_config`).
+Every `eval_every` steps it is evaluated unassisted as guidewalk's trainer evaluates
+(`eval_episodes` perturbed starts, the same start seeds), and its best policy chosen by the
+trainer's rule (`selection_rank`, then the final selection of `Candidates`). The run folder
+is guidewalk's (`RunDir`: config.json, saying "learner": "sb3-td3", provenance.json,
+progress.csv, selection.json) with SB3's own policy files, policy.zip and best_policy.zip, so
+that `guidewalk evaluate` and `view` and the experiment's table read it as any run. SB3's runs
+do not resume: a checkpoint would need its replay buffer.
 """
 
 from __future__ import annotations
