@@ -12,6 +12,7 @@ from rl.learning.evaluation import evaluate_run
 from rl.learning.experiment import (
     MODELS,
     TABLE_METRICS,
+    ExperimentJobsError,
     ExperimentResumeError,
     LearningCurve,
     run_experiment,
@@ -102,6 +103,17 @@ def test_local_experiment_writes_table_and_figure(tmp_path):
         run = tmp_path / "for" / f"seed{seed}"
         distances.append(evaluate_run(run, best=(run / "best_policy.pt").exists())["distance_10s"])
     assert row_for["distance_10s"]["median"] == pytest.approx(np.median(distances), rel=1e-12)
+
+
+def test_a_failed_job_is_named_after_the_others_finish(tmp_path):
+    run_experiment(BASE, seeds=1, out=tmp_path, models=("for",), threshold=0.5)
+    (tmp_path / "for" / "seed0" / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ExperimentJobsError, match=r"^1 of 2 jobs failed \(for seed 0: Checkp"):
+        run_experiment(
+            BASE, 1, tmp_path, models=("for", "p+or"), workers=1, threshold=0.5, resume=True
+        )
+    # the job after the failed one trained and kept its run, which a resume now only evaluates
+    assert (tmp_path / "p+or" / "seed0" / "policy.pt").exists()
 
 
 def test_sb3_is_a_fifth_row_whose_runs_read_as_any(tmp_path):

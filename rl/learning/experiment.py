@@ -15,6 +15,7 @@ process or task per seed.
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import os
 from collections.abc import Callable, Sequence
@@ -33,10 +34,12 @@ from rl.learning.sb3_baseline import sb3_config, train_sb3_td3
 from rl.learning.seed_stats import bootstrap_median, describe, mann_whitney
 from rl.learning.trainer import train_seeds
 from rl.profiles import profile
+from toolbox.errors import GuidewalkError
 
 __all__ = [
     "BASELINES",
     "MODELS",
+    "ExperimentJobsError",
     "ExperimentResumeError",
     "LearningCurve",
     "plot_learning_curves",
@@ -110,6 +113,10 @@ class ExperimentResumeError(ValueError):
     """Runs in an experiment's folder that `resume` cannot continue."""
 
 
+class ExperimentJobsError(GuidewalkError):
+    """Jobs of an experiment that raised, after the others finished (their runs kept)."""
+
+
 def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> tuple[int, ...]:
     """Those of `seeds` whose runs the folder `out` holds, to continue (the others train
     afresh); ExperimentResumeError for a held run whose configuration is not `config` with its
@@ -172,6 +179,12 @@ def run_experiment(
         --seeds`) join it, be they all its seeds or some (a 5-seed experiment grows to 10).
         ExperimentResumeError, before anything trains, for a held run of another
         configuration.
+
+    Raises
+    ------
+    ExperimentJobsError
+        When jobs raised: once every job has ended, naming each failed one; the runs of the
+        others stay in their folders, for `resume`.
     """
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, got {seeds}")
@@ -208,21 +221,34 @@ def run_experiment(
 
 def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tuple[str, int], dict]:
     results: dict[tuple[str, int], dict] = {}
+    failed: list[str] = []
 
-    def collect(model: str, batch: dict[int, dict]) -> None:
+    def collect(model: str, group: Sequence[int], wait: Callable[[], dict[int, dict]]) -> None:
+        """Store the job's results, else note its error: the other jobs go on, and every
+        failed job is named once all have ended."""
+        name = f"{model} seed{'s' if len(group) > 1 else ''} {','.join(map(str, group))}"
+        try:
+            batch = wait()
+        except Exception as error:
+            error = getattr(error, "cause", None) or error  # Ray wraps the task's exception
+            line = str(error).partition("\n")[0]
+            failed.append(f"{name}: {type(error).__name__}: {line}")
+            if progress:
+                progress(f"failed {name}")
+            return
         for seed, result in batch.items():
             results[model, seed] = result
         if progress:
-            progress(f"finished {model} seed{'s' if len(batch) > 1 else ''} {_seeds(batch)}")
+            progress(f"finished {name}")
 
     if backend == "local":
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
             futures = {
-                pool.submit(_run_seeds, config, group, path, overwrite, held, sb3): model
+                pool.submit(_run_seeds, config, group, path, overwrite, held, sb3): (model, group)
                 for model, group, config, path, held, sb3 in jobs
             }
-            for future, model in futures.items():
-                collect(model, future.result())
+            for future, (model, group) in futures.items():
+                collect(model, group, future.result)
     elif backend == "ray":
         try:
             import ray
@@ -241,18 +267,19 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
         task = ray.remote(_run_seeds)
         refs = {
-            task.remote(config, group, path, overwrite, held, sb3): model
+            task.remote(config, group, path, overwrite, held, sb3): (model, group)
             for model, group, config, path, held, sb3 in jobs
         }
-        for ref, model in refs.items():
-            collect(model, ray.get(ref))
+        for ref, (model, group) in refs.items():
+            collect(model, group, functools.partial(ray.get, ref))
     else:
         raise ValueError(f'backend must be "local" or "ray", got {backend!r}')
+    if failed:
+        raise ExperimentJobsError(
+            f"{len(failed)} of {len(jobs)} jobs failed ({'; '.join(failed)}); the other jobs' "
+            "runs are kept: remove the cause, then run again with --resume"
+        )
     return results
-
-
-def _seeds(batch: dict[int, dict]) -> str:
-    return ",".join(str(seed) for seed in batch)
 
 
 @dataclass(frozen=True)
