@@ -270,8 +270,9 @@ _INFANT_3D = replace(
     # The 3D rounds of infant_3d.md had the mirror loss from the start (weight 4), and hopped (4
     # of 4); without it a scout (3 seeds, 1M steps, help gone at 200k) had no walker
     # (infant_planar.md, "Against the hop"). The plane's gentle late loss (1 from 1M, 3 seeds)
-    # broke every seed's beginnings of a gait within 50k steps; no start without a fall after
-    # it to 1.4M (infant_3d.md, "The plane's late mirror loss in 3D").
+    # shrank every seed's episodes from 120-180 control steps to 27-54 within 50k steps, and
+    # no start went without a fall after it to 1.4M (infant_3d.md, "The plane's late mirror
+    # loss in 3D").
     learner={"gaussian_sigma": 0.05},
     x0=(0.0, 1.0),
     withdraw=0.2,
