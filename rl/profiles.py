@@ -159,8 +159,8 @@ _WITHDRAW_WITHIN_BUDGET = {
     "epsilon": 0.25,
     "max_stage_iterations": 1,
 }
-# The measurements quoted below as infant_planar.md and infant_3d.md are the lab logs in
-# docs/experiments/.
+# Each setting's reason in brief, with the heading of the entry in the lab logs of
+# docs/experiments/ (compass.md, infant_planar.md, infant_3d.md) that holds its rounds.
 _TODDLER = GaitBand(
     leg_length=0.329,  # MIMo's hip-to-sole height standing (guidewalk analyze robot infant)
     speed=(0.25, 0.9),
@@ -168,7 +168,8 @@ _TODDLER = GaitBand(
     step_length=(0.3, 0.8),
     max_symmetry=0.15,
     # The feet take turns: the evaluation's heel strikes alternate legs in a two-footed hop too,
-    # and most infant policies that passed the other criteria hopped (infant_planar.md, "Hops").
+    # and most infant policies that passed the other criteria hopped (infant_planar.md, "Hops:
+    # the band had a hole").
     phase=(0.35, 0.65),
     max_flight=0.1,
     min_success=0.9,
@@ -196,28 +197,15 @@ _INFANT_PLANAR = RobotProfile(
     "guidewalk/InfantPlanar-v0",
     "rl.envs.legged:InfantPlanarEnv",
     legs=_INFANT_LEGS,
-    # Measured on the infant (p+or, help withdrawn linearly over the first 50k of
-    # 500k steps, buffer emptied then, seeds 0-2): the farthest unassisted
-    # evaluations without a fall went 4.83, 7.50 and 14.31 m with "progress",
-    # against 6.70, 2.44 and 2.17 m with "final" (infant_planar.md, "The infant's legs").
+    # The distance paid as it accrues beat Harnack's final payment (median 7.50 m against 2.44 m;
+    # infant_planar.md, "Earlier: the infant's distance target"); since b34268d `speed` pays it.
     distance_reward="none",
-    # How the infant steps, measured on seed 0 at 250k steps (infant_planar.md, "The infant's
-    # gait"): with torques at 100 Hz the feet pattered (15-20 touchdowns/s) or galloped, with the
-    # swing term too (12/s); servos at 50 Hz with the swing term and the stride-based step walked
-    # 2.9 steps/s in steps of 0.55 leg lengths. `single` beside them, with the mirror loss, made 2
-    # of 5 seeds take turns at 0.02 and 3 of 5 at 0.05 (the others hopped), with success at 80 % of
-    # 20 starts (infant_planar.md, "Against the hop"): not a default, since without the loss no seed
-    # hops. `flight` at 0.1 (5 seeds, 139d840) took the no-mirror gaits' bounce from a median 16 %
-    # of the time in flight to 9 %, success from 80 % to 85 % and the length symmetry index from
-    # 0.29 to 0.24, and gave the first policy in the whole band (1 of 5), for 4.69 m instead of
-    # 5.31 (infant_planar.md, "Against the bounce"). `symmetry` at 1.0 (5 seeds, 8d406f5) took
-    # the length symmetry index from a median 0.27 to 0.11, success from 90 % to 95 % and the
-    # seeds in the band from 1 to 2 (at 0.5: 0.20, 1 of 5; at 2.0 3 of 5 hopped; infant_planar.md,
-    # "Against the limp").
+    # `swing` and the stride-based `step` made the feet step instead of patter (infant_planar.md,
+    # "What made the infant step"); `flight` took the bounce from 16 % to 9 % ("Against the
+    # bounce"); `symmetry` at 1.0 took the length index 0.27 -> 0.11 ("Against the limp").
     gait_rewards={**_GAIT_TERMS, "symmetry": 1.0},
-    # The last touchdown's jump in the observation (`observe_last_step`, which makes `step` and
-    # `symmetry` Markov in it) did not help: 3.71 m, success 70 %, 0 of 5 in the band (5 seeds,
-    # 2c8798d; infant_planar.md, "The last step in the observation").
+    # `observe_last_step` stays off: it did not help (0 of 5 in the band; infant_planar.md, "The
+    # last step in the observation").
     env_kwargs={
         "reset_noise_scale": 0.02,
         "action_mode": "position",
@@ -225,13 +213,9 @@ _INFANT_PLANAR = RobotProfile(
         "reward_targets": {"target_speed": 0.45, "target_step": 0.18, "target_swing": 0.2},
     },
     mirror=True,
-    # Yu, Turk & Liu's mirror loss on the actor, at a quarter of their weight and only once the
-    # gaits exist. From the start (weight 4) it made the infant hop: 12 of 14 policies landed
-    # both feet together (infant_planar.md, "Against the hop"); at 4 from 250k steps it broke
-    # the gaits (0 of 5 in the band, "The mirror loss switched on late"). At 1 from 250k (5
-    # seeds, 831a03e) it made the limps symmetric: length symmetry index 0.17 -> 0.06, success
-    # 90 % -> 100 % of 20 starts, pushed 100 %, 4 of 5 seeds in the band against 1 of 5 without
-    # it on the same machine ("A gentle mirror loss, late").
+    # Yu, Turk & Liu's mirror loss at a quarter of their weight, once the gaits exist: 4 of 5
+    # seeds in the band (infant_planar.md, "A gentle mirror loss, late"); from the start it made
+    # the infant hop ("Against the hop"), at 4 from 250k it broke the gaits.
     learner={"mirror_loss": 1.0, "mirror_loss_start": 250_000},
     gait_band=_TODDLER,
     # Every infant round of the logs withdrew the help linearly over the first 50k of 500k
@@ -239,11 +223,9 @@ _INFANT_PLANAR = RobotProfile(
     schedule="linear",
     withdraw=0.1,
     curriculum=_WITHDRAW_WITHIN_BUDGET,
-    # The helped transitions' next states carry the parent's forces: an off-policy
-    # critic replaying them goes on predicting help that is gone. With the
-    # 1M-transition buffer kept (p+or, linear 50k, seed 0), unassisted training
-    # episodes lasted 50-130 steps for the next 130k steps; emptied, 300-800
-    # within 40k.
+    # The helped transitions' next states carry the parent's forces, which a critic replaying
+    # them goes on predicting: emptied, the episodes recover within 40k steps (infant_planar.md,
+    # "Earlier: the infant's distance target").
     refill=5_000,
 )
 _INFANT_3D = replace(
@@ -252,26 +234,13 @@ _INFANT_3D = replace(
     env_id="guidewalk/Infant-v0",
     entry_point="rl.envs.legged:InfantEnv",
     gait_band=_TODDLER_3D,
-    # The 3D scouts (seed 0, infant_3d.md): with servos saturating at 0.3 rad the
-    # legs cannot hold the body (ankle stiffness 12.6 N m/rad against m g h ~ 46); at 0.1 rad
-    # zero action stands. Exploration noise of 0.1 felled it within a second, 0.05 did not;
-    # `alive` pays standing while it learns to. The balance help taught it to lean on the
-    # catch (all 58 unassisted evaluations over 1M steps fell, a spotter's deadband too);
-    # propulsion alone, withdrawn over 600k of 3M steps, gave the first unassisted walker.
-    # `flight` came with the planar terms after session 13's 3D batches had started. Every 3D
-    # policy with `swing` at 0.5 scurried (5.6-8 steps/s: `alive` paid more than the short
-    # swings cost); `swing` at 2.0 with `width` and `heading` (3 seeds of `infant`, 3M steps,
-    # 393055e) took the cadence to 3.3-4.9 steps/s and the base of support from 0.14-0.42 m to
-    # 0.08-0.10 m, and the median best policy from 0.41 m (at 1.8M steps) to 2.68 m, 35 % of
-    # 20 starts (infant_3d.md, "A scout against the scurry"); untried on `mimo`, which inherits
-    # them. `symmetry` came after and is untried in 3D.
+    # Servos saturating at 0.1 rad stand, noise 0.05 and `alive` let the learner stay up
+    # (infant_3d.md, "A body that can stand"); `swing` 2.0, `width`, `heading` stopped the scurry,
+    # the straddle and the turn ("A scout against the scurry"); untried on `mimo`.
     gait_rewards={**_GAIT_TERMS, "alive": 0.1, "swing": 2.0, "width": 0.05, "heading": 0.05},
     env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
-    # The 3D rounds of infant_3d.md had the mirror loss from the start (weight 4), and hopped (4
-    # of 4); without it a scout (3 seeds, 1M steps, help gone at 200k) had no walker
-    # (infant_planar.md, "Against the hop"). The plane's gentle late loss (1 from 1M, 3 seeds)
-    # shrank every seed's episodes from 120-180 control steps to 27-54 within 50k steps, and
-    # no start went without a fall after it to 1.4M (infant_3d.md, "The plane's late mirror
+    # No mirror loss in 3D: from the start it made every 3D policy hop (infant_planar.md, "Hops"),
+    # and the plane's late loss broke every seed's gait (infant_3d.md, "The plane's late mirror
     # loss in 3D").
     learner={"gaussian_sigma": 0.05},
     x0=(0.0, 1.0),
@@ -287,41 +256,25 @@ PROFILES: Mapping[str, RobotProfile] = MappingProxyType(
                 "guidewalk/Compass-v0",
                 "rl.envs.compass:CompassEnv",
                 target_speed=0.8,  # the virtual-gravity compass walks at about 0.8 m/s
-                # A walking compass's hip never reaches its standing height (l + r = 1.02 m in
-                # the environment): in the virtual-gravity gait it vaults between 0.974 m at
-                # double support and 1.02 m at mid-stance. Held two-sided at 1.0 m, the PD would
-                # push it up and down by more than its weight through every step, dynamics the
-                # unassisted walker does not have; so the parent only holds the hip up, from
-                # below 0.97 m (legs about 0.6 rad apart), and leaves a walking gait alone.
+                # The walking hip vaults between 0.974 m and 1.02 m (its standing height): held
+                # two-sided, the PD would push it through every step, so the parent only holds it
+                # up from below 0.97 m and leaves a walking gait alone.
                 balance=(0.97, True),
-                # Yu's parameters assume thousands of iterations: steps of at most 10 % of |x|
-                # need about 90 searches to reach |x| < 1e-4 |x0|, while 100k steps at
-                # eval_every = 5000 give 19. The compass needs the help gone early: DDPG learns
-                # to lean on the balance "catch", and only unassisted training makes a gait. So
-                # a search may step straight to x = 0, one runs after every iteration (the
-                # retain level still guards each step down), and |x| below a quarter of |x0|
-                # counts as none. Steps of half |x| gave 6.9, 6.0, 8.1 m on seeds 0-2 (mujoco
-                # 4.0); tolerances of 0.05 and 0.1 |x0| let the search stall at |x| ~ 0.2 |x0|,
-                # where the policy still needs the catch.
+                # Yu's 10 % steps need about 90 searches, 100k steps give 19: a search may step
+                # straight to x = 0 after every iteration, and below a quarter of |x0| counts as
+                # none (compass.md, "The four models, 5 seeds, one evaluation start").
                 curriculum=_WITHDRAW_WITHIN_BUDGET,
                 # The curriculum may start after the first iteration (5k of 100k steps); its
                 # reference return is measured then, or later while it is not yet positive.
                 # With 10 % instead, seed 1 walked at best 4.4 m rather than 9.9 m (mujoco 4.0).
                 warmup=0.05,
                 walking_threshold=7.65,  # the virtual-gravity walker's (guidewalk baseline)
-                # Harnack's reward pays the distance at the episode's end, which a learner
-                # discounting by 0.99 at 100 Hz barely sees: DDPG p+or's gaits stepped at the
-                # passive gait's length but too slowly (seeds 0-4: 5.11, 9.87, 3.79, 7.77, 3.19 m,
-                # 1 of 5 in the band; README). Paid densely, the passive gait's speed (0.79 m/s,
-                # `rl.envs.compass.PASSIVE_GAIT_TARGETS`) at 0.03 a step gave 6.65, 6.83, 7.80,
-                # 10.27, 9.41 m, all from 20 of 20 starts, 4 of 5 in the band (seeds 5-9: median
-                # 7.13 m, 3 of 5; over 10 seeds 7.28 m and 7 in the band, against 5.15 m and 3);
-                # at 0.01, 6.60 m and 3 of 5; the distance paid as it accrues, 5.53 m, 2 of 5.
+                # Harnack's reward pays the distance at the episode's end, and DDPG's gaits came
+                # out too slow; the passive gait's speed paid densely at 0.03 put 4 of 5 seeds in
+                # the band, 7.28 m over 10 seeds (compass.md, "A speed term").
                 gait_rewards={"speed": 0.03},
-                # Trained from one start, the learners' gaits held from that start only: with
-                # the evaluation's start noise, p+or's best policies (100k steps, DDPG and TD3)
-                # fell from all 5 starts in all but one evaluation on seeds 0-2. The
-                # virtual-gravity walker walks 7.65 m from all 20 of these starts.
+                # Trained from one start, the gaits held from that start only (compass.md,
+                # "Re-measured: Model p+or from 20 perturbed starts").
                 env_kwargs={"reset_noise_scale": 0.02},
                 gait_band=GaitBand(
                     leg_length=1.0,

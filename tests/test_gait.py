@@ -57,7 +57,7 @@ def test_a_toddlers_walk_is_in_the_band():
 
 
 def test_a_scurry_fails_by_name():
-    # 1.5 m/s in 11 cm steps (session 4's infant): too fast and too many steps, though 11 cm
+    # 1.5 m/s in 11 cm steps (7731747's infant): too fast and too many steps, though 11 cm
     # is a third of the leg, inside the band
     result = summarise([walk(0.11, 0.0733, 136)] * 5, mass=10.9, band=TODDLER)
     assert result["failed"] == ["speed", "cadence"]

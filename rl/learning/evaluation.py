@@ -380,7 +380,7 @@ def selection_rank(summary: dict[str, Any]) -> tuple[float, ...]:
 
     Forward before the criteria: a policy that walks backwards without a fall meets more of
     them than one that falls walking forward (the backward walk's figures are a gait's, the
-    falls' are NaN), and was kept as an infant's best (p+for, seed 3, README)."""
+    falls' are NaN), and was kept as an infant's best (p+for, seed 3, infant_planar.md)."""
     if summary["falls"] == summary["episodes"]:
         return (-math.inf,)
     return (
