@@ -16,7 +16,8 @@ from rl.learning.evaluation import evaluate_policy
 
 ENV_IDS = list(rl.envs.ENV_IDS)
 GOSWAMI_FIXED_POINT = (0.218775, -0.323775, -1.092867, -0.376135)
-"""Post-impact state of the passive goswami gait on the 0.0525 rad slope (README)."""
+"""Post-impact state of the passive goswami gait on the 0.0525 rad slope (`guidewalk analyze
+compass --params goswami --slope 0.0525`)."""
 SUMMARY = ("distance", "mean_speed", "steps_taken", "cycle_adherence", "episode_time")
 
 
