@@ -453,12 +453,12 @@ def test_evaluate_command_reports_the_band(tmp_path, capsys):
 
 
 def test_evaluate_shows_the_lateral_figures_in_3d():
-    from rl.faces.cli import _render_evaluation
+    from rl.faces.commands.evaluate import render as render_evaluation
 
     band = PROFILES["infant"].gait_band
     result = summarise([walk_3d((0.05, 0.05))] * 3, mass=10.9, band=band, full_duration=10.0)
     result.update(run="RUN", policy="best_policy.pt", push=0.0, robot="infant")
-    table = _render_evaluation(result)
+    table = render_evaluation(result)
     assert "width m" in table and "yaw rad" in table and "in the gait band" in table
     result["robot"] = "infant-planar"
-    assert "width m" not in _render_evaluation(result)
+    assert "width m" not in render_evaluation(result)

@@ -70,10 +70,9 @@ def reward_weights(
 
 
 def default_learner(robot: str, td3: bool = False, **overrides: Any) -> DDPGConfig:
-    """The learner of `robot`'s runs: 64-64 networks (the compass is a small task) and
-    DDPGConfig's defaults, under the profile's `learner` settings, under `overrides`; with
-    `td3`, TD3's refinements (`DDPGConfig.td3`)."""
-    options = {"hidden": (64, 64), **profile(robot).learner, **overrides}
+    """The learner of `robot`'s runs: DDPGConfig's defaults under the profile's `learner`
+    settings, under `overrides`; with `td3`, TD3's refinements (`DDPGConfig.td3`)."""
+    options = {**profile(robot).learner, **overrides}
     return DDPGConfig.td3(**options) if td3 else DDPGConfig(**options)
 
 
@@ -122,6 +121,8 @@ class TrainConfig:
     steps: int = 100_000
     """Environment steps of training."""
     seed: int = 0
+    """Seed of the learner (its networks and exploration) and of the training episodes'
+    starts; the evaluations start from seed + 10000."""
     eval_every: int = 5_000
     """Steps per training iteration, each followed by an unassisted evaluation."""
     eval_episodes: int = 5
@@ -276,7 +277,8 @@ class TrainConfig:
         version's, or a fork's) are left out, here and in `ddpg`."""
         values = _known(cls, data)
         ddpg = _known(DDPGConfig, values.get("ddpg", {}))
-        ddpg["hidden"] = tuple(ddpg.get("hidden", (64, 64)))
+        if "hidden" in ddpg:
+            ddpg["hidden"] = tuple(ddpg["hidden"])
         values["ddpg"] = DDPGConfig(**ddpg)
         if values.get("x0") is not None:
             values["x0"] = tuple(values["x0"])

@@ -70,9 +70,10 @@ __all__ = [
 class DDPGConfig:
     """Hyperparameters of `DDPG`; `DDPGConfig.td3()` switches TD3's three refinements on."""
 
-    hidden: tuple[int, ...] = (400, 300)
-    """Hidden ReLU layer widths of actor and critic: Lillicrap's 400-300, also the TD3 paper's
-    and SB3's default; (256, 256) is TD3's later code; (64, 64) suits small tasks (Pendulum)."""
+    hidden: tuple[int, ...] = (64, 64)
+    """Hidden ReLU layer widths of actor and critic: 64-64, which suits this project's tasks
+    (the compass, Pendulum) and trains every robot's runs; Lillicrap's 400-300 is also the TD3
+    paper's and SB3's default (and `bench train`'s), (256, 256) TD3's later code."""
     action_layer: int = 0
     """Index of the critic's hidden layer whose input the action joins: 0 concatenates it with
     the observation (TD3's "our DDPG", SB3; the default), 1 is Lillicrap's second layer."""

@@ -1,0 +1,35 @@
+"""`guidewalk figures`: a training run's figures."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from rl.faces.commands.best import add_best
+
+__all__ = ["register", "run"]
+
+
+def register(
+    subparsers: argparse._SubParsersAction,
+    common: argparse.ArgumentParser,
+    parsers: dict[str, argparse.ArgumentParser],
+) -> None:
+    figures = subparsers.add_parser(
+        "figures",
+        parents=[common],
+        help="a training run's figures: learning curve, assistance, orthant timeline, phases",
+    )
+    figures.add_argument("run_dir", type=Path, help="a training run's folder")
+    figures.add_argument("--out", type=Path, required=True, help="folder for the PNG files")
+    figures.add_argument("--seed", type=int, default=0, help="seed of the unassisted rollout")
+    add_best(figures)
+    figures.set_defaults(run=run)
+    parsers["figures"] = figures
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    from rl.faces.figures import write_run_figures
+
+    return write_run_figures(args.run_dir, args.out, seed=args.seed, best=args.best)
