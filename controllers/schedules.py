@@ -36,6 +36,7 @@ from controllers.curriculum import (
     evaluate_at,
     lower_assistance,
 )
+from toolbox.arguments import check_numbers, numeric_parameters
 
 __all__ = [
     "SCHEDULES",
@@ -120,6 +121,11 @@ class Schedule(ABC):
     def param_names(cls) -> tuple[str, ...]:
         """The names `from_params` takes besides x0."""
         return tuple(inspect.signature(cls.__init__).parameters)[2:]
+
+    @classmethod
+    def numeric_params(cls) -> dict[str, bool]:
+        """The parameters of `from_params` that are numbers (`toolbox.arguments`)."""
+        return numeric_parameters(cls.__init__)
 
     @property
     @abstractmethod
@@ -364,6 +370,10 @@ class LearnerCentredCurriculum(Schedule):
     def param_names(cls) -> tuple[str, ...]:
         return (*(f.name for f in fields(CurriculumParams)), "reference_return")
 
+    @classmethod
+    def numeric_params(cls) -> dict[str, bool]:
+        return {**numeric_parameters(CurriculumParams), **numeric_parameters(cls.__init__)}
+
     @property
     def params(self) -> dict[str, Any]:
         return {**asdict(self._params), "reference_return": self._given_reference}
@@ -465,7 +475,5 @@ def make_schedule(name: str, x0: ArrayLike, **params: Any) -> Schedule:
             f"schedule {name!r} has no parameter {', '.join(unknown)}; it takes "
             f"{', '.join(cls.param_names()) or 'none'}"
         )
-    try:
-        return cls.from_params(x0, **params)
-    except TypeError as exc:  # a value of the wrong type, such as text for a number
-        raise ValueError(f"schedule {name!r}: a parameter of the wrong type ({exc})") from None
+    check_numbers(params, cls.numeric_params(), f"schedule {name!r}")  # text for a number
+    return cls.from_params(x0, **params)

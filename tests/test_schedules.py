@@ -367,7 +367,7 @@ def test_make_schedule_builds_every_schedule():
         make_schedule("linear", X0, half_life=5.0)
     with pytest.raises(ValueError, match="'constant' has no parameter floor; it takes none"):
         make_schedule("constant", X0, floor=0.1)
-    with pytest.raises(ValueError, match="'curriculum': a parameter of the wrong type"):
+    with pytest.raises(ValueError, match=r"retain_threshold must be a finite number, got '0\.5'"):
         make_schedule("curriculum", X0, retain_threshold="0.5")
 
 

@@ -66,20 +66,19 @@ def write_run_figures(
     """Write every figure that applies to the run in `run_dir` into `out`; returns name ->
     path. The rollout is recorded unless `replay` (an unassisted one) is given."""
     run_dir, out = Path(run_dir), Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     progress = run_dir / "progress.csv"
     if not progress.exists():
         raise FileNotFoundError(f"{progress} not found: is {run_dir} a guidewalk training run?")
-    figures = {
-        "learning_curve": plot_learning_curves(
-            {run_dir.name: [LearningCurve.read(progress).curve()]}, out / "learning_curve.png"
-        ),
-        "assistance_schedule": _save(
-            plot_assistance_schedule(*read_schedule(progress)), out / "assistance_schedule.png"
-        ),
-    }
+    curve, schedule = LearningCurve.read(progress).curve(), read_schedule(progress)
     replay = replay or run_replay(run_dir, seed=seed, best=best)
     automaton = json.loads((run_dir / "config.json").read_text()).get("automaton", "harnack")
+    out.mkdir(parents=True, exist_ok=True)  # once the run is known to give its figures
+    figures = {
+        "learning_curve": plot_learning_curves({run_dir.name: [curve]}, out / "learning_curve.png"),
+        "assistance_schedule": _save(
+            plot_assistance_schedule(*schedule), out / "assistance_schedule.png"
+        ),
+    }
     title = f"Unassisted rollout of {run_dir.name} ({replay.times[-1]:.2f} s)"
     figures["orthant_timeline"] = _save(
         plot_orthant_timeline(replay.times, replay.states, automaton, title=title),

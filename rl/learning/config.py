@@ -24,6 +24,7 @@ from rl.learning.ddpg import DDPGConfig
 from rl.profiles import RobotProfile, profile
 from robots.compass import CompassParams, compass_description
 from robots.description import RobotDescription
+from toolbox.arguments import check_numbers, numeric_parameters
 
 __all__ = [
     "PRESET_TERMS",
@@ -296,14 +297,15 @@ class TrainConfig:
 
 
 def _check_environment(p: RobotProfile, kwargs: Mapping[str, Any], mirrored: bool) -> None:
-    """ValueError for keyword arguments that the robot's environment does not take, or for a
-    mirror that it cannot make."""
+    """ValueError for keyword arguments that the robot's environment does not take (or not of
+    their kind: a number where it takes one), or for a mirror that it cannot make."""
     env_class = gym.envs.registration.load_env_creator(p.entry_point)
     unknown = set(kwargs) - set(inspect.signature(env_class).parameters)
     if unknown:
         raise ValueError(
             f"{p.env_id} takes no argument {', '.join(sorted(unknown))} (see its docstring)"
         )
+    check_numbers(kwargs, numeric_parameters(env_class), p.env_id)
     if mirrored and not hasattr(env_class, "mirror"):
         raise ValueError(
             f"{p.robot}'s environment has no left-right mirror maps, which mirrored "

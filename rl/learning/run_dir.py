@@ -131,16 +131,25 @@ class RunDir:
         return any((self.path / name).exists() for name in (*self.FILES, self.TENSORBOARD))
 
     @classmethod
-    def create(cls, path: str | Path, overwrite: bool = False) -> RunDir:
-        """The folder for a new run: made if missing; RunExistsError if it holds a run, unless
-        `overwrite`, which removes that run's files first."""
-        run = cls(path)
-        if run.holds_run():
-            if not overwrite:
+    def refuse_runs(cls, paths: Iterable[str | Path], overwrite: bool = False) -> None:
+        """RunExistsError if one of `paths` holds a run, unless `overwrite`: what `create`
+        checks, so that a run can be refused before it is built and its folder made."""
+        if overwrite:
+            return
+        for run in map(cls, paths):
+            if run.holds_run():
                 raise RunExistsError(
                     f"{run.path} already holds a training run; continue it with --resume, "
                     f"write elsewhere, or pass --overwrite to replace it"
                 )
+
+    @classmethod
+    def create(cls, path: str | Path, overwrite: bool = False) -> RunDir:
+        """The folder for a new run: made if missing; RunExistsError if it holds a run, unless
+        `overwrite`, which removes that run's files first."""
+        cls.refuse_runs([path], overwrite)
+        run = cls(path)
+        if run.holds_run():
             run.clear()
         run.path.mkdir(parents=True, exist_ok=True)
         return run
@@ -148,12 +157,9 @@ class RunDir:
     @classmethod
     def create_all(cls, paths: Iterable[str | Path], overwrite: bool = False) -> list[RunDir]:
         """`create` of each of `paths`, all checked before any is made or cleared."""
-        runs = [cls(path) for path in paths]
-        if not overwrite:
-            for run in runs:
-                if run.holds_run():
-                    cls.create(run.path)  # raises RunExistsError
-        return [cls.create(run.path, overwrite) for run in runs]
+        paths = list(paths)
+        cls.refuse_runs(paths, overwrite)
+        return [cls.create(path, overwrite) for path in paths]
 
     @staticmethod
     def seed_folder(out: str | Path, seed: int) -> Path:

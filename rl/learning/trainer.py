@@ -65,13 +65,14 @@ class Trainer:
 
     `config` is resolved against the robot's profile (`TrainConfig.resolved`) and written so to
     the run folder's config.json. `out` must not hold another run unless `overwrite`
-    (`RunDir.create`); `resume` continues the run a folder holds."""
+    (`RunDir.create`), which is made once the run is built, so that a run that cannot be
+    built leaves no folder; `resume` continues the run a folder holds."""
 
     def __init__(
         self, config: TrainConfig, out: str | Path | RunDir, overwrite: bool = False
     ) -> None:
-        self.run_dir = out if isinstance(out, RunDir) else RunDir.create(out, overwrite)
-        self.out = self.run_dir.path
+        if not isinstance(out, RunDir):
+            RunDir.refuse_runs([out], overwrite)
         self.config = c = config.resolved()
         self.eval_env = make_evaluation_env(c)
         self.mass = body_properties(c.robot, env_description(self.eval_env)).mass
@@ -83,6 +84,8 @@ class Trainer:
         self.mirror = maps if c.mirror else None
         self.schedule = self._make_schedule()
         self._apply(self.schedule.x)
+        self.run_dir = out if isinstance(out, RunDir) else RunDir.create(out, overwrite)
+        self.out = self.run_dir.path
         self.step = 0
         self.episodes = 0
         self.wall_time = 0.0
@@ -443,11 +446,12 @@ def train_seeds(
     folders = [RunDir.seed_folder(out, seed) for seed in seeds]
     if workers > 1 and len(seeds) > 1:
         if not resume:
-            RunDir.create_all(folders, overwrite)  # refuses before any process starts
+            RunDir.refuse_runs(folders, overwrite)  # before any process starts
         groups = [tuple(seeds[i::workers]) for i in range(min(workers, len(seeds)))]
         with ProcessPoolExecutor(max_workers=len(groups)) as pool:
             futures = [
-                pool.submit(train_seeds, config, group, out, resume, False) for group in groups
+                pool.submit(train_seeds, config, group, out, resume, False, overwrite)
+                for group in groups
             ]
             _follow(futures, folders, len(seeds) * config.steps, progress)
             last = {seed: row for future in futures for seed, row in future.result().items()}
@@ -455,10 +459,10 @@ def train_seeds(
     if resume:
         trainers = [Trainer.resume(folder, steps=config.steps) for folder in folders]
     else:
-        run_dirs = RunDir.create_all(folders, overwrite)
+        RunDir.refuse_runs(folders, overwrite)  # before any run is built
         trainers = [
-            Trainer(replace(config, seed=seed), run_dir)
-            for seed, run_dir in zip(seeds, run_dirs, strict=True)
+            Trainer(replace(config, seed=seed), folder, overwrite)
+            for seed, folder in zip(seeds, folders, strict=True)
         ]
     return dict(zip(seeds, run_batch(trainers, progress), strict=True))
 
