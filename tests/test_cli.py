@@ -90,3 +90,24 @@ def test_demo_writes_figure_and_summary(capsys, tmp_path):
     assert "no violations: the limit cycle follows this automaton" in out
     assert "Model p+or on the compass walker: 400 steps" in out and "final policy" in out
     assert (tmp_path / "learning_curve.png").exists() and (tmp_path / "p+or" / "policy.pt").exists()
+
+
+def test_automaton_validate_gives_the_verdict_first_and_the_detail_on_request(capsys):
+    code, out, _ = run(capsys, "automaton", "validate")
+    lines = out.splitlines()
+    assert code == 0 and lines[0] == "Automaton 'paper': 2 violations"
+    assert lines[1].startswith("  violation: the orbit enters +---")
+    assert lines[2].startswith("  violation: heel strike sends O4 to +---")
+    assert len(lines) < 10 and "(--verbose lists them)" in out
+    _, verbose, _ = run(capsys, "automaton", "validate", "--verbose")
+    assert verbose.splitlines()[:3] == lines[:3]
+    assert sum("E has no edge" in line for line in verbose.splitlines()) == 40
+
+
+def test_automaton_validate_help_names_the_choices_and_which_default_is_which(capsys):
+    with pytest.raises(SystemExit):
+        guidewalk.main(["automaton", "validate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--automaton {harnack,paper,corrected}" in text
+    assert "(default: paper, the paper's as written)" in text
+    assert "the reward's default automaton, which `train --automaton` sets, is harnack" in text

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -45,8 +46,27 @@ def register(
         parents=[common, _walker_options()],
         help="check the automaton against the walker's flow, reset map and limit cycle",
     )
-    validate.add_argument("--automaton", default="paper", help="automaton variant to check")
-    validate.set_defaults(run=_validate_automaton)
+    variants = _automata()
+    validate.add_argument(
+        "--automaton",
+        default="paper",
+        metavar="{" + ",".join(variants) + "}",
+        help="the automaton to check (default: paper, the paper's as written); the reward's "
+        f"default automaton, which `train --automaton` sets, is {variants[0]}",
+    )
+    validate.add_argument(
+        "--verbose",
+        action="store_true",
+        help="also list every face transition that the flow allows and the automaton lacks",
+    )
+    validate.set_defaults(run=_validate_automaton, render=_render_validation)
+
+
+def _automata() -> tuple[str, ...]:
+    """The automata by name, the reward's default first."""
+    from toolbox.automaton import AUTOMATA, DEFAULT_AUTOMATON
+
+    return (DEFAULT_AUTOMATON, *(name for name in AUTOMATA if name != DEFAULT_AUTOMATON))
 
 
 def _walker_options() -> argparse.ArgumentParser:
@@ -134,4 +154,24 @@ def _validate_automaton(args: argparse.Namespace) -> dict[str, Any]:
     from toolbox.automaton import get_automaton
     from toolbox.validation import validate_automaton
 
+    if args.verbose:
+        args.render = functools.partial(_render_validation, verbose=True)
     return validate_automaton(_walker(args), get_automaton(args.automaton)).summary()
+
+
+def _render_validation(result: dict[str, Any], verbose: bool = False) -> str:
+    """The verdict first; the face transitions that the automaton lacks counted, or with
+    `verbose` listed with the condition that shows each."""
+    from toolbox.validation import describe_validation
+
+    outside = [t for t in result["transitions"] if t["possible"] and not t["in_E"]]
+    lines = [
+        *describe_validation(result),
+        f"  {len(outside)} of the {len(result['transitions'])} face transitions are allowed by "
+        "the flow but not edges of the automaton" + ("" if verbose else " (--verbose lists them)"),
+    ]
+    if verbose:
+        lines += [
+            f"    {t['from']} -> {t['to']}: {t['counterexample']['condition']}" for t in outside
+        ]
+    return "\n".join(lines)

@@ -9,7 +9,7 @@ from toolbox.automaton import get_automaton
 from toolbox.compass import CompassWalker
 from toolbox.limit_cycle import find_limit_cycle
 from toolbox.plots import plot_limit_cycle
-from toolbox.validation import validate_automaton
+from toolbox.validation import describe_validation, validate_automaton
 
 __all__ = ["render_demo", "run_demo"]
 
@@ -57,13 +57,6 @@ def render_demo(result: dict[str, Any]) -> str:
         "",
     ]
     for name, check in result["automaton"].items():
-        lines.append(f"Automaton '{name}': orbit visits {' -> '.join(check['orbit_orthants'])}")
-        reset = check["reset"]
-        verdict = "the automaton's reset target" if reset["is_reset_target"] else "not its target"
-        lines.append(f"  heel strike sends O4 to {reset['orthant']} ({verdict})")
-        if check["violations"]:
-            lines += [f"  violation: {v['message']}" for v in check["violations"]]
-        else:
-            lines.append("  no violations: the limit cycle follows this automaton")
+        lines += describe_validation({"automaton": name, **check})
     lines += ["", f"Figure: {result['figure']}"]
     return "\n".join(lines)

@@ -27,7 +27,14 @@ from toolbox.compass import CompassWalker
 from toolbox.hybrid import simulate_step
 from toolbox.limit_cycle import LimitCycle, find_limit_cycle
 
-__all__ = ["StateBounds", "Transition", "Validation", "derive_automaton", "validate_automaton"]
+__all__ = [
+    "StateBounds",
+    "Transition",
+    "Validation",
+    "derive_automaton",
+    "describe_validation",
+    "validate_automaton",
+]
 
 COORDINATES = ("theta1", "theta2", "dtheta1", "dtheta2")
 RATE_TOLERANCE = 1e-9
@@ -113,6 +120,25 @@ class Validation:
             "possible_edges_outside_E": sum(t.possible and not t.in_e for t in self.transitions),
             "violations": self.violations,
         }
+
+
+def describe_validation(summary: dict[str, Any]) -> list[str]:
+    """The verdict of `Validation.summary` as text lines: the violations (or that there are
+    none) first, then the orbit's orthants and where heel strike sends O4."""
+    violations = summary["violations"]
+    verdict = (
+        f"{len(violations)} violation{'s' * (len(violations) != 1)}"
+        if violations
+        else "no violations: the limit cycle follows this automaton"
+    )
+    reset = summary["reset"]
+    target = "the automaton's reset target" if reset["is_reset_target"] else "not its target"
+    return [
+        f"Automaton '{summary['automaton']}': {verdict}",
+        *(f"  violation: {v['message']}" for v in violations),
+        f"  orbit visits {' -> '.join(summary['orbit_orthants'])}",
+        f"  heel strike sends O4 to {reset['orthant']} ({target})",
+    ]
 
 
 def _name(automaton: Automaton, pattern: str) -> str:
