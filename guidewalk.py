@@ -25,8 +25,29 @@ COMMAND_MODULES = ("robots.cli", "toolbox.cli", "controllers.cli", "rl.faces.cli
 USER_ERRORS: tuple[type[BaseException], ...] = (ValueError, FileNotFoundError, KeyError)
 
 
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """--help with each option's default after its help, unless the help states it already or
+    there is none to state (argparse's ArgumentDefaultsHelpFormatter also shows None and False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        default = action.default
+        unstated = default is None or isinstance(default, bool) or default == argparse.SUPPRESS
+        if unstated or not action.option_strings or "(default" in text:
+            return action.help
+        return f"{text} (default: %(default)s)"
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose --help shows the defaults; its subcommands' parsers are too."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="guidewalk",
         description="Teach simulated bipeds to walk: compass-walker dynamics, the walking "
         "automaton, the parent system and RL fine-tuning.",

@@ -1,5 +1,6 @@
 """The command line: JSON contracts, readable output and one-line errors with exit code 2."""
 
+import argparse
 import json
 
 import pytest
@@ -111,3 +112,34 @@ def test_automaton_validate_help_names_the_choices_and_which_default_is_which(ca
     assert "--automaton {harnack,paper,corrected}" in text
     assert "(default: paper, the paper's as written)" in text
     assert "the reward's default automaton, which `train --automaton` sets, is harnack" in text
+
+
+def every_parser(parser, name="guidewalk"):
+    """(name, parser) of `parser` and of all its subcommands."""
+    yield name, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for word, sub in action.choices.items():
+                yield from every_parser(sub, f"{name} {word}")
+
+
+def test_every_help_shows_the_defaults_and_no_doubled_percent():
+    for name, parser in every_parser(guidewalk.build_parser()):
+        assert "%%" not in parser.format_help(), name
+        stated = (
+            action
+            for action in parser._actions
+            if action.option_strings
+            and not isinstance(action.default, bool | type(None))
+            and action.default != argparse.SUPPRESS
+        )
+        for action in stated:
+            shown = parser._get_formatter()._get_help_string(action)
+            assert "(default: " in shown, (name, action.option_strings)
+
+
+def test_evaluate_help_shows_the_percent_and_the_episodes_default(capsys):
+    with pytest.raises(SystemExit):
+        guidewalk.main(["evaluate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "bootstrap 95 % interval" in text and "perturbed starts (default: 20)" in text

@@ -160,6 +160,7 @@ _TRAINER = (
     ConfigOption("--eval-every", "eval_every"),
     ConfigOption("--checkpoint-every", "checkpoint_every"),
 )
+"""The options of `train`'s other fields, which commands take one by one (`option`)."""
 RUN_OPTIONS = (
     ConfigOption("--schedule", "schedule", choices=_schedules()),
     ConfigOption("--x0", "x0", metavar="BALANCE,PROPULSION"),
