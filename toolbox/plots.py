@@ -19,12 +19,21 @@ __all__ = [
     "plot_limit_cycle",
     "plot_orthant_timeline",
     "plot_phase_portrait",
+    "point_markers",
 ]
 
 ORTHANT_COLOURS = {"O1": "#1b9e77", "O2": "#d95f02", "O3": "#7570b3", "O4": "#e7298a"}
 OUTSIDE_COLOUR = "#7f7f7f"
 FOOT_COLOURS = ("#1f77b4", "#d62728")
 """Left and right foot."""
+FEW_POINTS = 20
+"""Curves of at most this many points draw each point as a marker."""
+
+
+def point_markers(points: int) -> dict[str, object]:
+    """Line options that mark each point of a curve of few `points` (a curve of one point
+    drawn as a line alone shows nothing; a short run's learning curve has a few)."""
+    return {"marker": "o", "markersize": 4} if points <= FEW_POINTS else {}
 
 
 def plot_phase_portrait(states: np.ndarray, title: str = "", fig: Figure | None = None) -> Figure:
@@ -34,10 +43,7 @@ def plot_phase_portrait(states: np.ndarray, title: str = "", fig: Figure | None 
     axes = fig.subplots(1, 2)
     for ax, (angle, rate, leg) in zip(axes, ((0, 2, "stance"), (1, 3, "swing")), strict=True):
         ax.plot(states[:, angle], states[:, rate], color="0.85", lw=1, zorder=1)
-        for name in sorted(set(names)):
-            mask = np.array([n == name for n in names])
-            colour = ORTHANT_COLOURS.get(name, OUTSIDE_COLOUR)
-            label = name if name in ORTHANT_COLOURS else f"{name} (outside Q)"
+        for label, mask, colour in _orthant_groups(names):
             ax.scatter(states[mask, angle], states[mask, rate], s=8, color=colour, label=label)
         ax.axhline(0, color="0.6", lw=0.6)
         ax.axvline(0, color="0.6", lw=0.6)
@@ -47,6 +53,17 @@ def plot_phase_portrait(states: np.ndarray, title: str = "", fig: Figure | None 
     if title:
         fig.suptitle(title)
     return fig
+
+
+def _orthant_groups(names: list[str]) -> list[tuple[str, np.ndarray, str]]:
+    """(label, mask, colour) for each of Q's orthants among `names`, by name, then one for all
+    the orthants outside Q, which share a colour and so one legend entry."""
+    groups = [
+        (name, np.array([n == name for n in names]), ORTHANT_COLOURS[name])
+        for name in sorted(set(names) & set(ORTHANT_COLOURS))
+    ]
+    outside = np.array([n not in ORTHANT_COLOURS for n in names])
+    return groups + ([("outside Q", outside, OUTSIDE_COLOUR)] if outside.any() else [])
 
 
 def plot_orthant_timeline(

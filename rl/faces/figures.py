@@ -17,7 +17,12 @@ from matplotlib.figure import Figure
 
 from rl.faces.replay import Replay, run_replay
 from rl.learning.experiment import LearningCurve, plot_learning_curves
-from toolbox.plots import plot_footfalls, plot_orthant_timeline, plot_phase_portrait
+from toolbox.plots import (
+    plot_footfalls,
+    plot_orthant_timeline,
+    plot_phase_portrait,
+    point_markers,
+)
 
 __all__ = ["plot_assistance_schedule", "read_schedule", "write_run_figures"]
 
@@ -42,9 +47,10 @@ def plot_assistance_schedule(
     over training, as the schedule set them after each iteration."""
     fig = fig or Figure(figsize=(7.5, 3.5), layout="constrained")
     ax = fig.subplots()
+    markers = point_markers(len(steps))
     for column, label in zip(x.T, ("balance", "propulsion"), strict=False):
-        ax.plot(steps, column, drawstyle="steps-post", label=label)
-    ax.plot(steps, norm, color="0.3", ls="--", drawstyle="steps-post", label="|x|")
+        ax.plot(steps, column, drawstyle="steps-post", label=label, **markers)
+    ax.plot(steps, norm, color="0.3", ls="--", drawstyle="steps-post", label="|x|", **markers)
     ax.set(xlabel="environment steps", ylabel="assistance x", title="Assistance schedule")
     ax.set_ylim(bottom=0.0)
     ax.legend()

@@ -35,6 +35,7 @@ from rl.learning.seed_stats import bootstrap_median, describe, mann_whitney
 from rl.learning.trainer import train_seeds
 from rl.profiles import profile
 from toolbox.errors import GuidewalkError
+from toolbox.plots import point_markers
 
 __all__ = [
     "BASELINES",
@@ -462,7 +463,8 @@ def plot_learning_curves(
             steps = runs[0][0][:length]
             values = np.array([distance[:length] for _, distance in runs])
             low, high = bootstrap_median(values.T, resamples=2_000)
-            ax.plot(steps, np.median(values, axis=0), label=f"{model} ({len(runs)} seeds)")
+            label = f"{model} ({len(runs)} seeds)"
+            ax.plot(steps, np.median(values, axis=0), label=label, **point_markers(len(steps)))
             ax.fill_between(steps, low, high, alpha=0.2)
         if threshold is not None:
             ax.axhline(threshold, color="0.5", ls="--", lw=0.8, label=f"walking ({threshold:g} m)")
