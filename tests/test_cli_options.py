@@ -1,5 +1,6 @@
 """The learner and trainer options, made from TrainConfig's and DDPGConfig's fields."""
 
+import argparse
 import json
 from dataclasses import MISSING, fields
 
@@ -28,11 +29,11 @@ def parse(*argv):
 
 
 def help_of(flag):
-    action = next(
-        a
-        for a in guidewalk.build_parser()._subparsers._group_actions[0].choices["train"]._actions
-        if flag in a.option_strings
+    """`train`'s help of option `flag`, its default filled in as --help shows it."""
+    commands = next(
+        a for a in guidewalk.build_parser()._actions if isinstance(a, argparse._SubParsersAction)
     )
+    action = next(a for a in commands.choices["train"]._actions if flag in a.option_strings)
     return action.help % {"default": action.default}
 
 
@@ -43,9 +44,12 @@ def test_an_options_help_is_its_fields_docstring_with_the_default():
     assert refill.endswith("0 keeps the buffer. (default: the robot's profile)")
     assert "1 % of x0. The curriculum" in help_of("--withdraw-steps")
     assert help_of("--net").endswith("(default: 64,64)")
-    assert help_of("--noise").endswith(
-        "(default: 0.1; infant's profile: 0.05; mimo's profile: 0.05)"
+    profiles = "".join(
+        f"; {robot}'s profile: {p.learner['gaussian_sigma']}"
+        for robot, p in PROFILES.items()
+        if "gaussian_sigma" in p.learner
     )
+    assert help_of("--noise").endswith(f"(default: 0.1{profiles})")
     assert help_of("--final-init").endswith("lillicrap: 0.003, fan-in: None (default: lillicrap)")
     for option in (*config_options.RUN_OPTIONS, *config_options.LEARNER_OPTIONS):
         assert "None takes" not in help_of(option.flag) and "`" not in help_of(option.flag)
