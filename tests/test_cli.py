@@ -1,5 +1,6 @@
 """The command line: JSON contracts, readable output and one-line errors with exit code 2."""
 
+import argparse
 import json
 
 import pytest
@@ -90,3 +91,55 @@ def test_demo_writes_figure_and_summary(capsys, tmp_path):
     assert "no violations: the limit cycle follows this automaton" in out
     assert "Model p+or on the compass walker: 400 steps" in out and "final policy" in out
     assert (tmp_path / "learning_curve.png").exists() and (tmp_path / "p+or" / "policy.pt").exists()
+
+
+def test_automaton_validate_gives_the_verdict_first_and_the_detail_on_request(capsys):
+    code, out, _ = run(capsys, "automaton", "validate")
+    lines = out.splitlines()
+    assert code == 0 and lines[0] == "Automaton 'paper': 2 violations"
+    assert lines[1].startswith("  violation: the orbit enters +---")
+    assert lines[2].startswith("  violation: heel strike sends O4 to +---")
+    assert len(lines) < 10 and "(--verbose lists them)" in out
+    _, verbose, _ = run(capsys, "automaton", "validate", "--verbose")
+    assert verbose.splitlines()[:3] == lines[:3]
+    assert sum("E has no edge" in line for line in verbose.splitlines()) == 40
+
+
+def test_automaton_validate_help_names_the_choices_and_which_default_is_which(capsys):
+    with pytest.raises(SystemExit):
+        guidewalk.main(["automaton", "validate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--automaton {harnack,paper,corrected}" in text
+    assert "(default: paper, the paper's as written)" in text
+    assert "the reward's default automaton, which `train --automaton` sets, is harnack" in text
+
+
+def every_parser(parser, name="guidewalk"):
+    """(name, parser) of `parser` and of all its subcommands."""
+    yield name, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for word, sub in action.choices.items():
+                yield from every_parser(sub, f"{name} {word}")
+
+
+def test_every_help_shows_the_defaults_and_no_doubled_percent():
+    for name, parser in every_parser(guidewalk.build_parser()):
+        assert "%%" not in parser.format_help(), name
+        stated = (
+            action
+            for action in parser._actions
+            if action.option_strings
+            and not isinstance(action.default, bool | type(None))
+            and action.default != argparse.SUPPRESS
+        )
+        for action in stated:
+            shown = parser._get_formatter()._get_help_string(action)
+            assert "(default: " in shown, (name, action.option_strings)
+
+
+def test_evaluate_help_shows_the_percent_and_the_episodes_default(capsys):
+    with pytest.raises(SystemExit):
+        guidewalk.main(["evaluate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "bootstrap 95 % interval" in text and "perturbed starts (default: 20)" in text
