@@ -61,6 +61,11 @@ class GaitBand:
     (`toolbox.gait_metrics.interlimb_phase`): about 0.5 in a walk, 0 in a two-footed hop."""
     max_flight: float | None = None
     """Largest share of time with neither foot on the ground: a walk has none."""
+    min_double_support: float | None = None
+    """Smallest share of time with both feet on the ground."""
+    max_swing_height: float | None = None
+    """Highest a swinging sole may rise above the ground (the median swing's peak), in leg
+    lengths: a step, not a kick."""
     max_heading_drift: float | None = None
     """Largest change of the pelvis's heading over an episode (rad), in 3D."""
     min_upright: float | None = None
@@ -171,13 +176,19 @@ _TODDLER = GaitBand(
     # and most infant policies that passed the other criteria hopped (infant_planar.md, "Hops:
     # the band had a hole").
     phase=(0.35, 0.65),
-    max_flight=0.1,
+    # A toddler has both feet down about a third of the cycle and is never in flight.
+    max_flight=0.02,
+    min_double_support=0.15,
+    max_swing_height=0.3,
     min_success=0.9,
     sources="Badaly & Adolph 2008 (first steps about 12 cm growing to 25 cm within months, at "
     "0.25-0.8 m/s); Dusing & Thorpe 2007 (0.82 +- 0.25 m/s at the youngest ages, step length "
     "about half the leg length); symmetry within 0.15 as in adults' clinical norms; Clark, "
     "Whitall & Phillips 1988 (infants' feet alternate at about half a stride's phase from their "
-    "first weeks of walking, and a walk has no flight phase)",
+    "first weeks of walking, and a walk has no flight phase); double support: stance about 68 % of "
+    "the cycle at one year, so both feet down about 36 % (Sutherland, Olshen, Cooper & Woo 1980), "
+    "longer in novice walkers (Hallemans et al. 2005); swing height at most 0.3 leg lengths: a "
+    "toddler steps high, but a foot kicked up to the horizontal rises about half a leg",
 )
 _TODDLER_3D = replace(
     _TODDLER,

@@ -35,7 +35,8 @@ def feet(touchdowns: list[Touchdown]) -> tuple[list[float], list[float]]:
 
 
 def walk(step: float, period: float, steps: int = 20, fell: bool = False) -> Rollout:
-    """A rollout of `steps` alternating landings `step` m apart every `period` s."""
+    """A rollout of `steps` alternating landings `step` m apart every `period` s, both feet
+    down a third of the time, each swing's sole 3 cm up at its highest."""
     touchdowns = [Touchdown(k * period, k % 2, k * step) for k in range(1, steps + 1)]
     duration = 10.0 if not fell else steps * period
     return Rollout(
@@ -44,6 +45,8 @@ def walk(step: float, period: float, steps: int = 20, fell: bool = False) -> Rol
         fell=fell,
         touchdowns=touchdowns,
         landings=feet(touchdowns),
+        double_support=0.33,
+        swing_peaks=[0.03] * steps,
     )
 
 
@@ -82,6 +85,26 @@ def test_a_two_footed_hop_fails_the_phase_and_the_flight():
     assert result["failed"] == ["phase", "flight"]
 
 
+def test_a_walk_without_double_support_or_with_kicks_is_no_toddlers_walk():
+    # the planar policy of 831a03e: both feet down 5 % of the time, 9 % in flight
+    bounce = walk(0.18, 0.4, 25)
+    bounce.double_support, bounce.flight = 0.05, 0.09
+    result = summarise([bounce] * 20, mass=10.9, band=TODDLER, full_duration=10.0)
+    assert result["failed"] == ["flight", "double_support"]
+    # a swing foot kicked up to 0.15 m, 0.46 leg lengths, at every step
+    kick = walk(0.18, 0.4, 25)
+    kick.swing_peaks = [0.15] * 25
+    result = summarise([kick] * 20, mass=10.9, band=TODDLER, full_duration=10.0)
+    assert result["swing_height"] == pytest.approx(0.15)
+    assert result["swing_height_ratio"] == pytest.approx(0.15 / 0.329)
+    assert result["failed"] == ["swing_height"]
+    # 1.5 % of the time in flight is within the band, 2.5 % is not
+    for flight, failed in ((0.015, []), (0.025, ["flight"])):
+        hop = walk(0.18, 0.4, 25)
+        hop.flight = flight
+        assert summarise([hop] * 20, 10.9, TODDLER, 10.0)["failed"] == failed
+
+
 def test_the_interlimb_phase_is_when_the_right_foot_lands_in_the_left_stride():
     left = [0.0, 1.0, 2.0, 3.0]
     assert interlimb_phase(left, [0.5, 1.5, 2.5]) == pytest.approx(0.5)
@@ -95,7 +118,14 @@ def test_a_limp_fails_the_symmetry_criterion():
     for k in range(1, 21):  # left lands 26 cm ahead, right 8 cm ahead
         x += 0.26 if k % 2 == 0 else 0.08
         touchdowns.append(Touchdown(0.4 * k, k % 2, x))
-    limp = Rollout(distance=x, duration=10.0, touchdowns=touchdowns, landings=feet(touchdowns))
+    limp = Rollout(
+        distance=x,
+        duration=10.0,
+        touchdowns=touchdowns,
+        landings=feet(touchdowns),
+        double_support=0.33,
+        swing_peaks=[0.03] * 20,
+    )
     result = summarise([limp] * 20, mass=10.9, band=TODDLER, full_duration=10.0)
     assert result["symmetry_index_length"] == pytest.approx(2 * 0.18 / 0.34)
     assert result["failed"] == ["length_symmetry"]
@@ -115,6 +145,8 @@ def walk_3d(widths: tuple[float, float], drift: float = 0.05, upright: float = 1
         landings=feet(touchdowns),
         heading_drift=drift,
         upright=upright,
+        double_support=0.33,
+        swing_peaks=[0.03] * 25,
     )
 
 

@@ -13,6 +13,8 @@ the ground, and the mechanical work of the actuators. Per episode that gives (`g
 | `froude`             | v^2 / (g L): dynamic similarity of walks         | Alexander 1989         |
 | `double_support`     | share of time with both feet on the ground       | Sutherland et al. 1980 |
 | `flight`             | share of time with neither foot on the ground    |                        |
+| `swing_height`       | median over swings of the sole's highest point   |                        |
+|                      | above the ground (m; `_ratio`: in leg lengths)   |                        |
 | `interlimb_phase`    | when the right foot lands in the left's stride   | Clark et al. 1988      |
 |                      | (0.5: the feet take turns; 0: a two-footed hop)  |                        |
 | `symmetry_index_*`   | 2 abs(L - R) / (L + R) of step length and time,  | Robinson et al. 1987   |
@@ -104,6 +106,8 @@ class Rollout:
     """Share of control steps that ended with both feet on the ground."""
     flight: float = 0.0
     """Share of control steps that ended with neither foot on the ground."""
+    swing_peaks: list[float] = field(default_factory=list)
+    """Each finished swing's highest sole height above the ground (m), at its landing."""
     landings: tuple[list[float], list[float]] = field(default_factory=lambda: ([], []))
     """Each foot's (left, right) landing times (s): the control steps its contact began."""
     heading_drift: float = 0.0
@@ -137,6 +141,7 @@ def rollout(
     done = False
     steps = both = airborne = upright = 0
     contacts = base.gait.contacts
+    peaks = [0.0, 0.0]
     yaw, turned = base.body_state().heading, 0.0
     cos_upright = math.cos(UPRIGHT_TILT)
     terms = {name: 0.0 for name, weight in base.reward_weights.items() if weight}
@@ -156,6 +161,12 @@ def rollout(
         for leg in (0, 1):
             if contacts[leg] and not previous[leg]:
                 result.landings[leg].append(float(data.time))
+                if contacts[1 - leg]:  # a swing ends, not a flight
+                    result.swing_peaks.append(peaks[leg])
+            if contacts[leg]:
+                peaks[leg] = 0.0
+            else:
+                peaks[leg] = max(peaks[leg], base.gait.foot_position(leg)[2])
         pelvis = base.body_state()
         upright += pelvis.rotation[2, 2] > cos_upright
         turned += math.remainder(pelvis.heading - yaw, math.tau)
@@ -218,9 +229,11 @@ def gait_figures(
     step_length = float(lengths.mean()) if lengths.size else math.nan
     speed = result.mean_speed
     leg = leg_length if leg_length else math.nan
+    swing_height = float(np.median(result.swing_peaks)) if result.swing_peaks else math.nan
     lasted = full_duration is None or result.duration >= full_duration - 1e-9
     return {
         "fell": result.fell,
+        "duration": result.duration,
         "distance": result.distance,
         "speed": speed,
         "steps": len(result.touchdowns),
@@ -230,6 +243,8 @@ def gait_figures(
         "froude": speed * speed / (gravity * leg),
         "double_support": result.double_support,
         "flight": result.flight,
+        "swing_height": swing_height,
+        "swing_height_ratio": swing_height / leg,
         "interlimb_phase": interlimb_phase(*result.landings),
         "symmetry_index_length": metrics["symmetry_index_length"],
         "symmetry_index_time": metrics["symmetry_index_time"],
@@ -258,6 +273,8 @@ MEDIANS = (
     "froude",
     "double_support",
     "flight",
+    "swing_height",
+    "swing_height_ratio",
     "interlimb_phase",
     "symmetry_index_length",
     "symmetry_index_time",
@@ -420,6 +437,16 @@ def band_verdict(summary: dict[str, Any], band: GaitBand) -> dict[str, Any]:
             failed.append("phase")
     if band.max_flight is not None and not summary["flight"] <= band.max_flight:
         failed.append("flight")
+    if (
+        band.min_double_support is not None
+        and not summary["double_support"] >= band.min_double_support
+    ):
+        failed.append("double_support")
+    if (
+        band.max_swing_height is not None
+        and not summary["swing_height_ratio"] <= band.max_swing_height
+    ):
+        failed.append("swing_height")
     if band.max_symmetry is not None:
         symmetric = ["symmetry_index_length", "symmetry_index_time"]
         if band.step_width is not None:

@@ -73,6 +73,7 @@ _EPISODE_COLUMNS = (
     ("symmetry_index_time", "SI time", "{:.2f}"),
     ("double_support", "DS", "{:.2f}"),
     ("flight", "flight", "{:.2f}"),
+    ("swing_height_ratio", "swing/leg", "{:.2f}"),
     ("interlimb_phase", "phase", "{:.2f}"),
     ("cost_of_transport", "CoT", "{:.2f}"),
 )
