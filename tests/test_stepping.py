@@ -86,7 +86,10 @@ def test_the_controller_is_left_right_symmetric(envs, robot):
     left, right = targets
     dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]
     assert np.count_nonzero(left) >= len(left) - 2  # the stance ankle roll and yaw may be 0
-    np.testing.assert_allclose(right, left[mirror.act_perm] * qvel_sign[dofs], atol=1e-12)
+    # to 1e-4 rad in 3D: MIMo's upper body, which the infant's carries over, has its centre of
+    # mass 0.2 mm left of the midline (robots.infant.UPPER_BODY_INERTIAL)
+    tolerance = 1e-4 if robot == "infant" else 1e-12
+    np.testing.assert_allclose(right, left[mirror.act_perm] * qvel_sign[dofs], atol=tolerance)
 
 
 @pytest.mark.parametrize("robot", ["infant-planar", "infant"])

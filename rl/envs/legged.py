@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -298,6 +298,17 @@ class LeggedEnv(WalkerEnv):
             effort += 1.0 if share > 1.0 else share
         self._ctrl[:] = targets
         return effort
+
+    def position_action(self, targets: Sequence[float]) -> NDArray[np.float32]:
+        """The action that sets the position servos' targets to `targets` (rad, one per
+        actuator), clipped to the action's range: how a model-based controller
+        (`controllers.stepping`) drives this environment through a policy's interface."""
+        if self._servo is None:
+            raise ValueError("position_action needs action_mode='position'")
+        if len(targets) != len(self._servo):
+            raise ValueError(f"expected {len(self._servo)} targets, got {len(targets)}")
+        action = [(t - servo[0]) / servo[1] for servo, t in zip(self._servo, targets, strict=True)]
+        return np.clip(np.array(action, dtype=np.float32), -1.0, 1.0)
 
     def _fallen(self) -> bool:
         return bool(

@@ -1,6 +1,6 @@
 """Commands of the learning layer (`train`, `evaluate`, `experiment`, `view`, `figures`,
-`demo`, `baseline`, `bench`), each in its module of `rl.faces.commands`, and what the layer
-adds to the lower layers' commands (`lower_layers`)."""
+`demo`, `baseline`, `tune-stepping`, `bench`), each in its module of `rl.faces.commands`, and
+what the layer adds to the lower layers' commands (`lower_layers`)."""
 
 from __future__ import annotations
 
@@ -15,12 +15,24 @@ from rl.faces.commands import (
     figures,
     lower_layers,
     train,
+    tune_stepping,
     view,
 )
 
 __all__ = ["register"]
 
-COMMANDS = (lower_layers, baseline, bench, train, evaluate, experiment, demo, view, figures)
+COMMANDS = (
+    lower_layers,
+    baseline,
+    tune_stepping,
+    bench,
+    train,
+    evaluate,
+    experiment,
+    demo,
+    view,
+    figures,
+)
 """In the order of `guidewalk --help`."""
 
 

@@ -1,20 +1,38 @@
 """Model-based baselines an RL policy has to beat: Harnack et al.'s virtual-gravity walker, run in
 the MuJoCo environment `guidewalk/Compass-v0` (registered by importing `rl`, which importing this
-module does) and, for comparison, on the analytic hybrid model.
+module does) and, for comparison, on the analytic hybrid model; and the jointed bipeds' stepping
+controller (`controllers.stepping`), run as a policy of their environments and judged as a
+learned policy is, from many perturbed starts against the robot's gait band.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import asdict
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from controllers.parent import body_properties
+from controllers.stepping import SteppingController, SteppingGains, load_gains
 from controllers.virtual_gravity import VirtualGravityController, walk_distance_10s
+from rl.learning.config import TrainConfig, env_description
+from rl.learning.evaluation import Policy, evaluate_policy, make_evaluation_env, summarise
+from rl.profiles import profile
+from robots.registry import get_robot
 from toolbox.compass import CompassWalker
 
-__all__ = ["ENV_ID", "compass_baseline", "mujoco_walk", "normalised_action"]
+__all__ = [
+    "ENV_ID",
+    "compass_baseline",
+    "legged_baseline",
+    "mujoco_walk",
+    "normalised_action",
+    "stepping_env",
+    "stepping_policy",
+    "stepping_rollouts",
+]
 
 ENV_ID = "guidewalk/Compass-v0"
 STATE_KEYS = ("theta1", "theta2", "dtheta1", "dtheta2")
@@ -78,3 +96,77 @@ def compass_baseline(virtual_slope: float = 0.07) -> dict[str, dict[str, float |
         "analytic": walk_distance_10s(controller, walker).as_dict(),
         "mujoco": mujoco_walk(controller),
     }
+
+
+def stepping_policy(env: gym.Env, gains: SteppingGains | None = None) -> Policy:
+    """The stepping controller (`controllers.stepping`) of `env`'s robot as a policy of `env`
+    (a legged environment in the position action mode): observation -> action, reading the
+    state from the environment's MuJoCo data and restarting its state machine at each
+    episode's first step. `gains` default to the robot's tuned ones."""
+    base = env.unwrapped
+    gains = gains if gains is not None else load_gains(base.robot)
+    body = body_properties(base.robot, env_description(env))
+    controller = SteppingController(
+        base.model, get_robot(base.robot).foot_sites, gains, body.com_height, body.gravity
+    )
+
+    def policy(_: np.ndarray) -> np.ndarray:
+        if base._steps == 0:
+            controller.reset(base.gait.stance)
+        targets = controller.targets(base.data, base.gait.contacts, base.dt)
+        return base.position_action(targets)
+
+    return policy
+
+
+def stepping_env(robot: str) -> gym.Env:
+    """The unassisted evaluation environment of `robot` (its profile's, Model p+or's reward,
+    the evaluation's start noise) that the stepping controller is judged in."""
+    return make_evaluation_env(TrainConfig(robot=robot))
+
+
+def stepping_rollouts(
+    env: gym.Env,
+    gains: SteppingGains | None = None,
+    episodes: int = 20,
+    seed: int = 0,
+    push: float = 0.0,
+    alternate: bool = False,
+) -> dict[str, Any]:
+    """`summarise` of the stepping controller's walks in `env` (`stepping_env`) from `episodes`
+    starts, pushed with `push` N s (with `alternate`, the second half only, from other
+    starts; a single start is not pushed)."""
+    base = env.unwrapped
+    policy = stepping_policy(env, gains)
+    if alternate and push > 0.0 and episodes > 1:
+        calm = evaluate_policy(env, policy, (episodes + 1) // 2, seed)
+        pushed = evaluate_policy(env, policy, episodes // 2, seed + episodes, push)
+        rollouts = calm + pushed
+    else:
+        rollouts = evaluate_policy(env, policy, episodes, seed, push)
+    band = profile(base.robot).gait_band
+    mass = body_properties(base.robot, env_description(env)).mass
+    return summarise(rollouts, mass, band, base.episode_duration)
+
+
+def legged_baseline(
+    robot: str, episodes: int = 20, push: float = 2.0, seed: int = 0
+) -> dict[str, Any]:
+    """The stepping controller with `robot`'s tuned gains from `episodes` perturbed starts,
+    unpushed and pushed with `push` N s (`evaluate_policy`'s pushes), for `guidewalk baseline
+    ROBOT --json`: each a `summarise` result with the band's verdict."""
+    env = stepping_env(robot)
+    try:
+        gains = load_gains(robot)
+        result = {
+            "robot": robot,
+            "controller": "stepping",
+            "gains": asdict(gains),
+            "walk": stepping_rollouts(env, gains, episodes, seed),
+        }
+        if push > 0.0:
+            result["pushed"] = stepping_rollouts(env, gains, episodes, seed, push)
+            result["push"] = push
+    finally:
+        env.close()
+    return result

@@ -11,6 +11,7 @@ into the band rather than only told that it is outside. Hansen's `cma` package r
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -253,11 +254,14 @@ def tune_and_keep(
     """`tune_stepping` from the kept gains of `robot` (or the defaults), changed by `start`
     (gain name -> value), then the result
     walked from `evaluate` starts, unpushed and pushed: if it costs less than the kept gains
-    on the search's own starts, it is kept in `folder` with `command`, the commit, the search's
-    figures and the reference walk; returns all that and whether it was kept."""
-    kept_gains = None
+    on the search's own starts, it is kept in `folder` with `command` (after the `stages`, the
+    commands that tuned the gains it started from), the commit, the search's figures and the
+    reference walk; returns all that and whether it was kept."""
+    kept_gains, stages = None, []
     if from_kept and (folder / f"{robot}.json").exists():
         kept_gains = load_gains(robot, folder)
+        previous = json.loads((folder / f"{robot}.json").read_text())
+        stages = [*previous.get("stages", []), previous["command"]]
     begin = (kept_gains or SteppingGains()).replace(**dict(start or {}))
     result = tune_stepping(robot, begin, **search)
     env = stepping_env(robot)
@@ -279,6 +283,7 @@ def tune_and_keep(
     better = result.cost < rival
     record = {
         "command": command,
+        "stages": stages,
         "commit": provenance()["commit"],
         "search": {**result.record(), "kept_cost": rival if kept_gains is not None else None},
         "distance_3_starts": check["distance"],

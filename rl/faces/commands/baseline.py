@@ -1,5 +1,7 @@
 """`guidewalk baseline TARGET`: the model-based walkers that the learners are measured
-against. A target is one function of TARGETS that adds its parser (with its `run`)."""
+against: the compass's virtual gravity, and the jointed bipeds' stepping controller
+(`controllers.stepping`, with the gains `guidewalk tune-stepping` keeps). A target is one
+function of TARGETS that adds its parser (with its `run`)."""
 
 from __future__ import annotations
 
@@ -42,7 +44,62 @@ def _run_compass(args: argparse.Namespace) -> dict[str, Any]:
     return compass_baseline(virtual_slope=args.virtual_slope)
 
 
+STEPPING_ROBOTS = ("infant-planar", "infant", "mimo")
+"""The robots the stepping controller has tuned gains for (controllers/stepping_gains/)."""
+
+
+def _stepping(robot: str) -> Callable[..., argparse.ArgumentParser]:
+    def add_target(
+        targets: argparse._SubParsersAction, common: argparse.ArgumentParser
+    ) -> argparse.ArgumentParser:
+        parser = targets.add_parser(
+            robot,
+            parents=[common],
+            help=f"the stepping controller on {robot}, from many perturbed starts",
+            description="The SIMBICON-style stepping controller (controllers.stepping) with "
+            f"{robot}'s tuned gains, unassisted, from --episodes perturbed starts (the "
+            "profile's evaluation start noise), then from the same starts pushed at the "
+            "pelvis: every gait figure and the gait band's verdict, as `guidewalk evaluate` "
+            "gives them for a policy.",
+        )
+        parser.add_argument("--episodes", type=int, default=20, help="perturbed starts")
+        parser.add_argument("--seed", type=int, default=0, help="seed of the first start")
+        parser.add_argument(
+            "--push",
+            type=finite,
+            default=2.0,
+            metavar="P",
+            help="impulse (N s) of the pushed starts, at a random time in [2, 8] s, forward "
+            "and backward in turn; 0 leaves them out",
+        )
+        parser.set_defaults(run=_run_stepping, render=_render_stepping, robot=robot)
+        return parser
+
+    return add_target
+
+
+def _run_stepping(args: argparse.Namespace) -> dict[str, Any]:
+    from rl.learning.baselines import legged_baseline
+
+    if args.episodes < 1:
+        raise ValueError(f"--episodes must be at least 1, got {args.episodes}")
+    if args.push < 0.0:
+        raise ValueError(f"--push must be an impulse >= 0 (N s), got {args.push}")
+    return legged_baseline(args.robot, episodes=args.episodes, push=args.push, seed=args.seed)
+
+
+def _render_stepping(result: dict[str, Any]) -> str:
+    from rl.faces.commands.evaluate import render
+
+    shown = {"run": f"stepping controller on {result['robot']}", "policy": "tuned gains"}
+    parts = [render({**result["walk"], **shown, "robot": result["robot"], "push": 0.0})]
+    if "pushed" in result:
+        pushed = {**result["pushed"], **shown, "robot": result["robot"], "push": result["push"]}
+        parts.append(render(pushed))
+    return "\n\n".join(parts)
+
+
 TARGETS: dict[
     str, Callable[[argparse._SubParsersAction, argparse.ArgumentParser], argparse.ArgumentParser]
-] = {"compass": _compass}
+] = {"compass": _compass, **{robot: _stepping(robot) for robot in STEPPING_ROBOTS}}
 """Each target's name and the function that adds its parser to `guidewalk baseline`."""

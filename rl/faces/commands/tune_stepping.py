@@ -27,12 +27,11 @@ def register(
         parents=[common],
         help="tune the stepping controller's gains (CMA-ES over MuJoCo rollouts, gait band)",
         description="CMA-ES (the cma package) over the stepping controller's gains, each "
-        "candidate walked from --episodes perturbed starts (every other one pushed with 2 N s) "
+        "candidate walked from --episodes perturbed starts (every other one pushed with --push) "
         "and charged for falls and every gait-band criterion it misses. The best gains, if "
         "they beat the kept ones on the same starts, replace them in --folder with this "
         "command, the commit and their walk from --evaluate starts (`guidewalk baseline "
         "ROBOT` walks them again).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     tune.add_argument("--robot", required=True, choices=STEPPING_ROBOTS)
     tune.add_argument("--generations", type=int, default=40, help="CMA-ES generations")
