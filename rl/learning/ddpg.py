@@ -345,6 +345,11 @@ class MLP(nn.Module):
             x = layer(x) if i == len(self.layers) - 1 else torch.relu(layer(x))
         return torch.tanh(x) if self.tanh else x
 
+    @torch.no_grad()
+    def on_array(self, x: ArrayLike) -> NDArray[np.float32]:
+        """`forward` of one input or a batch given as an array, without autograd."""
+        return self(torch.as_tensor(x, dtype=torch.float32)).numpy()
+
 
 Callback = Callable[["DDPG", dict[str, Any]], bool | None]
 """Called by `DDPG.learn` after every environment step with the agent and the step's info
@@ -472,8 +477,7 @@ class DDPG:
     ) -> tuple[NDArray[np.float32], None]:
         """(mu(obs), None) for one observation or a batch, like SB3's predict. The actor is
         deterministic either way (so is SB3's): exploration noise belongs to `act`."""
-        with torch.no_grad():
-            return self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy(), None
+        return self.actor.on_array(obs), None
 
     # -- learning -----------------------------------------------------------------------------
 
@@ -656,9 +660,10 @@ class DDPG:
 
     @classmethod
     def load(cls, path: str | Path, env: gym.Env | None = None) -> DDPG:
-        """A new agent from a `save` file, on `env` if given (for `learn`), else on
-        Box(-inf, inf) observations and Box(-1, 1) actions of the saved sizes. Sets torch's
-        threads as its config says."""
+        """A new agent from a `save` file, to learn on: on `env` if given (for `learn`), else
+        on Box(-inf, inf) observations and Box(-1, 1) actions of the saved sizes. Sets torch's
+        threads as its config says and allocates its replay buffer; to act, load a
+        `rl.learning.policy.Policy` instead, which does neither."""
         saved = torch.load(path, weights_only=True)
         config = DDPGConfig(**saved["config"])
         obs_dim, act_dim = saved["dims"]

@@ -41,7 +41,7 @@ import numpy as np
 import torch
 
 from rl.learning.config import TrainConfig
-from rl.learning.ddpg import DDPG
+from rl.learning.policy import Policy
 from rl.learning.provenance import differences, provenance
 from toolbox.errors import GuidewalkError
 
@@ -195,9 +195,9 @@ class RunDir:
             return self.path / (self.SB3_BEST_POLICY if best else self.SB3_POLICY)
         return self.path / (self.BEST_POLICY if best else self.POLICY)
 
-    def load_policy(self, best: bool = False) -> tuple[DDPG | SB3Policy, TrainConfig]:
-        """The trained agent (the final policy, or with `best` the best one) and the run's
-        configuration; an SB3 run's policy behind the same `predict`."""
+    def load_policy(self, best: bool = False) -> tuple[Policy | SB3Policy, TrainConfig]:
+        """The trained policy (the final one, or with `best` the best one), to act with, and
+        the run's configuration; an SB3 run's policy behind the same `predict`."""
         data = self.read_config()  # read once: it also says which learner's files to load
         config, sb3 = TrainConfig.from_dict(data), data.get("learner") == self.SB3_LEARNER
         path = self._policy_path(best, sb3)
@@ -209,7 +209,7 @@ class RunDir:
         if not path.exists():
             raise FileNotFoundError(f"{path} not found: is {self.path} a finished guidewalk run?")
         try:
-            agent = SB3Policy(path) if sb3 else DDPG.load(path)
+            agent = SB3Policy(path) if sb3 else Policy.load(path)
         except Exception as exc:
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise CheckpointError(f"{path} cannot be loaded ({reason})") from None
