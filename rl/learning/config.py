@@ -168,6 +168,13 @@ class TrainConfig:
     trained in when the profile changes later."""
     ddpg: DDPGConfig | None = None
     """DDPG's hyperparameters; None: `default_learner` of the robot."""
+    init: str | None = None
+    """The policy the learner starts from (`rl.learning.fine_tuning`): a run folder, a policy
+    file or a shipped policy's name; None starts from random weights. A run records the file's
+    absolute path (a shipped policy: its name)."""
+    init_sha256: str | None = None
+    """The SHA-256 of `init`'s file, which the trainer records; a run trained again from its
+    config.json refuses a file that has changed since."""
 
     def __post_init__(self) -> None:
         if self.parent not in ("tuned", "none"):
@@ -254,6 +261,8 @@ class TrainConfig:
             deadband=dict(p.deadband if self.deadband is None else self.deadband),
             env_kwargs=self.environment_arguments(),
             env_complete=True,
+            # a fine-tuned run's buffer starts with its policy's behaviour, not random actions
+            ddpg=replace(self.ddpg, warmup="policy") if self.init else self.ddpg,
         )
 
     def environment_arguments(self) -> dict[str, Any]:

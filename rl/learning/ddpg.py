@@ -99,6 +99,10 @@ class DDPGConfig:
     learning_starts: int = 100
     """Environment steps of uniformly random actions, and without updates, before learning:
     SB3's DDPG default (TD3's paper: 1000 to 10000)."""
+    warmup: Literal["uniform", "policy"] = "uniform"
+    """The actions of those first `learning_starts` steps: "uniform" random (SB3), or "policy",
+    mu(s) plus the exploration noise (Lillicrap's DDPG has no warm-up of its own), which a run
+    fine-tuned from a policy takes so that its buffer starts with that policy's behaviour."""
     train_freq: int = 1
     """Update every train_freq environment steps: 1, as in Lillicrap, TD3 and SB3."""
     gradient_steps: int = 1
@@ -158,6 +162,8 @@ class DDPGConfig:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
         if not 0.0 <= self.tau <= 1.0 or not 0.0 <= self.gamma <= 1.0:
             raise ValueError(f"tau and gamma must lie in [0, 1], got {self.tau}, {self.gamma}")
+        if self.warmup not in ("uniform", "policy"):
+            raise ValueError(f'warmup must be "uniform" or "policy", got {self.warmup!r}')
         if self.noise not in ("gaussian", "ou"):
             raise ValueError(f'noise must be "gaussian" or "ou", got {self.noise!r}')
         if not (math.isfinite(self.mirror_loss) and self.mirror_loss >= 0.0):
@@ -457,10 +463,11 @@ class DDPG:
         self, obs: ArrayLike, explore: bool, mu: NDArray[np.float32] | None = None
     ) -> NDArray[np.float32]:
         """The action for one observation. Exploring, it is uniform in [-1, 1] for the first
-        `learning_starts` steps (SB3), then mu(s) plus noise, clipped to [-1, 1]; otherwise
-        mu(s). `mu`, if given, is mu(obs) already computed (`DDPGBatch.act` computes all its
-        agents' at once)."""
-        if explore and self.num_timesteps < self.config.learning_starts:
+        `learning_starts` steps (SB3; unless `warmup` is "policy"), then mu(s) plus noise,
+        clipped to [-1, 1]; otherwise mu(s). `mu`, if given, is mu(obs) already computed
+        (`DDPGBatch.act` computes all its agents' at once)."""
+        c = self.config
+        if explore and c.warmup == "uniform" and self.num_timesteps < c.learning_starts:
             return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
         if mu is not None:
             action = mu

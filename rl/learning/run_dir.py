@@ -6,7 +6,8 @@ A run folder holds
 | -------------------- | ---------------------------------------------------------------------- |
 | `config.json`        | the resolved `TrainConfig` (`guidewalk train --config` takes it back)    |
 | `provenance.json`    | per training session (start, resumes): step, code commit, library        |
-|                      | versions, CPU (`rl.learning.provenance`)                                 |
+|                      | versions, CPU (`rl.learning.provenance`); a fine-tuned run's first one   |
+|                      | the policy it started from (`rl.learning.fine_tuning`)                   |
 | `progress.csv`       | one row per iteration: the unassisted evaluation, assistance, returns   |
 | `schedule_log.json`  | the assistance schedule's decisions                                      |
 | `checkpoint.pt`      | everything a resume needs, as tensors and plain data (`torch.save`,    |
@@ -18,6 +19,9 @@ A run folder holds
 | `policy.zip`,        | a Stable-Baselines3 run's (`rl.learning.sb3_baseline`) instead of the    |
 | `best_policy.zip`    | two above                                                                |
 | `tensorboard/`       | TensorBoard scalars                                                      |
+
+A shipped policy (`rl.learning.pretrained`) is such a folder cut down to config.json,
+provenance.json, progress.csv and best_policy.pt.
 
 Runs of several seeds trained together (`guidewalk train --seeds`) each have such a folder,
 OUT/seed<S> (`RunDir.seed_folder`).
@@ -226,12 +230,13 @@ class RunDir:
         return json.loads(path.read_text())
 
     # -- provenance -----------------------------------------------------------------------
-    def record_session(self, step: int) -> list[str]:
-        """Append this machine's `provenance` to the run's sessions, as of `step`; returns what
-        differs from the session the run began with (empty for a new run)."""
+    def record_session(self, step: int, **extra: Any) -> list[str]:
+        """Append this machine's `provenance` to the run's sessions, as of `step`, with `extra`
+        (plain data, e.g. the policy a fine-tuned run starts from); returns what differs from
+        the session the run began with (empty for a new run)."""
         path = self.path / self.PROVENANCE
         sessions = json.loads(path.read_text()) if path.exists() else []
-        now = {"step": int(step), **provenance()}
+        now = {"step": int(step), **provenance(), **extra}
         _atomic_write(path, json.dumps([*sessions, now], indent=2).encode())
         return differences(sessions[0], now) if sessions else []
 

@@ -45,6 +45,7 @@ from rl.learning.evaluation import (
     selection_rank,
     summarise,
 )
+from rl.learning.fine_tuning import InitMismatchError, find_init, start_from
 from rl.learning.provenance import MixedRunWarning
 from rl.learning.run_dir import CheckpointError, RunDir
 from toolbox.errors import GuidewalkError
@@ -66,10 +67,16 @@ class Trainer:
     `config` is resolved against the robot's profile (`TrainConfig.resolved`) and written so to
     the run folder's config.json. `out` must not hold another run unless `overwrite`
     (`RunDir.create`), which is made once the run is built, so that a run that cannot be
-    built leaves no folder; `resume` continues the run a folder holds."""
+    built leaves no folder; `resume` continues the run a folder holds. A new (`fresh`) run's
+    learner starts from `config.init` if given (`rl.learning.fine_tuning`); a resumed one's
+    comes from its checkpoint."""
 
     def __init__(
-        self, config: TrainConfig, out: str | Path | RunDir, overwrite: bool = False
+        self,
+        config: TrainConfig,
+        out: str | Path | RunDir,
+        overwrite: bool = False,
+        fresh: bool = True,
     ) -> None:
         if not isinstance(out, RunDir):
             RunDir.refuse_runs([out], overwrite)
@@ -81,6 +88,8 @@ class Trainer:
         maps = self.env.unwrapped.mirror() if c.mirror or c.ddpg.mirror_loss else None
         spaces = (self.env.observation_space, self.env.action_space)
         self.agent = DDPG(spaces, c.ddpg, c.seed, mirror=maps)
+        if fresh and c.init is not None:
+            self.config = c = self._start_from(c.init)
         self.mirror = maps if c.mirror else None
         self.schedule = self._make_schedule()
         self._apply(self.schedule.x)
@@ -113,6 +122,19 @@ class Trainer:
         elif c.schedule == "exponential":
             params.setdefault("half_life", c.withdraw_steps / np.log2(100.0))
         return make_schedule(c.schedule, np.array(c.x0, dtype=float), **params)
+
+    def _start_from(self, init: str) -> TrainConfig:
+        """Set the agent's networks to those of the policy `init` names; returns the
+        configuration that records it (its file's path or shipped name, and SHA-256)."""
+        c = self.config
+        source = find_init(init)
+        if c.init_sha256 is not None and source.sha256 != c.init_sha256:
+            raise InitMismatchError(
+                f"--init {init} has changed since the run this configuration is of recorded it "
+                f"(SHA-256 {c.init_sha256[:12]}..., now {source.sha256[:12]}...)"
+            )
+        start_from(self.agent, source, c.robot)
+        return replace(c, init=source.name, init_sha256=source.sha256)
 
     def _apply(self, x: np.ndarray) -> None:
         if self.parent is not None:
@@ -285,7 +307,7 @@ class Trainer:
             raise CheckpointError(f"{where} holds no usable configuration: {exc}") from exc
         if steps is not None:
             config = replace(config, steps=steps)
-        trainer = cls(config, run_dir)
+        trainer = cls(config, run_dir, fresh=False)
         try:
             trainer.agent.load_state_dict(state["agent"])
             trainer.schedule.load_state_dict(state["schedule"])
@@ -340,7 +362,10 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
         t.run_dir.write_config(t.config.to_dict())
         if t.step >= t.config.steps:  # a finished run trains no further: no session to record
             continue
-        changed = t.run_dir.record_session(t.step)
+        c, extra = t.config, {}
+        if c.init and not t.step:  # a fine-tuned run's first session names its start
+            extra["init"] = {"source": c.init, "sha256": c.init_sha256}
+        changed = t.run_dir.record_session(t.step, **extra)
         if changed:
             warnings.warn(
                 f"{t.run_dir.path} resumes at step {t.step} on other code or versions than it "
