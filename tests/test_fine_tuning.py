@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 
+import guidewalk
 from rl.learning.config import TrainConfig
 from rl.learning.ddpg import DDPGConfig
 from rl.learning.fine_tuning import InitMismatchError
@@ -99,3 +100,12 @@ def test_a_source_that_does_not_fit_is_refused_before_any_folder(source, tmp_pat
         Trainer(changed, tmp_path / "refused")
     with pytest.raises(FileNotFoundError, match="nor a shipped policy"):
         Trainer(tiny(init=str(tmp_path / "nowhere")), tmp_path / "refused")
+
+
+def test_the_train_command_refuses_a_source_that_does_not_fit_in_one_line(source, tmp_path, capsys):
+    out = tmp_path / "refused"
+    argv = ["train", "--init", str(source), "--net", "16,16", "--steps", "300", "--out", str(out)]
+    assert guidewalk.main([*argv, "--no-progress"]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "actor maps 4 observations through 32-32" in error
+    assert not out.exists()

@@ -169,9 +169,11 @@ class TrainConfig:
     ddpg: DDPGConfig | None = None
     """DDPG's hyperparameters; None: `default_learner` of the robot."""
     init: str | None = None
-    """The policy the learner starts from (`rl.learning.fine_tuning`): a run folder, a policy
-    file or a shipped policy's name; None starts from random weights. A run records the file's
-    absolute path (a shipped policy: its name)."""
+    """The policy to fine-tune (`rl.learning.fine_tuning`): a run folder (its best policy, else
+    its final one), a policy file or a shipped policy's name such as infant-planar/p+or. The
+    actor, the critic where the source keeps one, and the first `learning_starts` steps'
+    actions (plus the exploration noise) come from it; a run records its file's absolute path
+    (a shipped one's name)."""
     init_sha256: str | None = None
     """The SHA-256 of `init`'s file, which the trainer records; a run trained again from its
     config.json refuses a file that has changed since."""

@@ -159,6 +159,7 @@ _TRAINER = (
     ConfigOption("--seed", "seed"),
     ConfigOption("--eval-every", "eval_every"),
     ConfigOption("--checkpoint-every", "checkpoint_every"),
+    ConfigOption("--init", "init", metavar="RUN_OR_NAME", shown="random weights"),
 )
 """The options of `train`'s other fields, which commands take one by one (`option`)."""
 RUN_OPTIONS = (

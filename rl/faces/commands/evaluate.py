@@ -4,10 +4,9 @@ robot's gait band; for a folder of seeds, every seed's and their spread."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
-from rl.faces.commands.best import add_best
+from rl.faces.commands.policy_source import add_policy_source, required_source
 
 __all__ = ["register", "render", "run"]
 
@@ -30,9 +29,7 @@ def register(
         "starts: a row of medians per seed, then the median, interquartile range and "
         "bootstrap 95 % interval over the seeds, and how many seeds fail each criterion.",
     )
-    evaluate.add_argument(
-        "run_dir", type=Path, help="a training run's folder, or a folder of seed<S>/ runs"
-    )
+    add_policy_source(evaluate, "a training run's folder, or a folder of seed<S>/ runs")
     evaluate.add_argument("--episodes", type=int, default=20, help="perturbed starts")
     evaluate.add_argument("--seed", type=int, default=0, help="seed of the first start")
     evaluate.add_argument(
@@ -43,7 +40,6 @@ def register(
         help="push the pelvis with an impulse of P N s at a random time in [2, 8] s, "
         "forward and backward in turn",
     )
-    add_best(evaluate)
     evaluate.set_defaults(run=run, render=render)
     parsers["evaluate"] = evaluate
 
@@ -54,11 +50,12 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     from rl.learning.evaluation import evaluate_run, evaluate_seeds
     from rl.learning.run_dir import RunDir
 
-    options = {"episodes": args.episodes, "seed": args.seed, "best": args.best, "push": args.push}
-    if (args.run_dir / RunDir.CONFIG).exists():
-        return evaluate_run(args.run_dir, **options)
+    run_dir, best = required_source(args)
+    options = {"episodes": args.episodes, "seed": args.seed, "best": best, "push": args.push}
+    if (run_dir / RunDir.CONFIG).exists():
+        return evaluate_run(run_dir, **options)
     return evaluate_seeds(
-        args.run_dir, **options, progress=lambda message: print(message, file=sys.stderr)
+        run_dir, **options, progress=lambda message: print(message, file=sys.stderr)
     )
 
 

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from rl.faces.commands.best import add_best
+from rl.faces.commands.policy_source import add_policy_source, required_source
 
 __all__ = ["register", "run"]
 
@@ -21,10 +21,9 @@ def register(
         parents=[common],
         help="a training run's figures: learning curve, assistance, orthant timeline, phases",
     )
-    figures.add_argument("run_dir", type=Path, help="a training run's folder")
+    add_policy_source(figures, "a training run's folder")
     figures.add_argument("--out", type=Path, required=True, help="folder for the PNG files")
     figures.add_argument("--seed", type=int, default=0, help="seed of the unassisted rollout")
-    add_best(figures)
     figures.set_defaults(run=run)
     parsers["figures"] = figures
 
@@ -32,4 +31,5 @@ def register(
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from rl.faces.figures import write_run_figures
 
-    return write_run_figures(args.run_dir, args.out, seed=args.seed, best=args.best)
+    run_dir, best = required_source(args)
+    return write_run_figures(run_dir, args.out, seed=args.seed, best=best)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,8 +24,16 @@ _OWN_OPTIONS = tuple(
     option(name)
     for name in ("robot", "reward", "automaton", "parent", "schedule_params", "refill", "steps")
 )
+_INIT = option("init")
 _EVERY = (option("eval_every"), option("checkpoint_every"))
-_CONFIG_OPTIONS = (*_OWN_OPTIONS, option("seed"), *_EVERY, *RUN_OPTIONS, *LEARNER_OPTIONS)
+_CONFIG_OPTIONS = (
+    *_OWN_OPTIONS,
+    option("seed"),
+    *_EVERY,
+    _INIT,
+    *RUN_OPTIONS,
+    *LEARNER_OPTIONS,
+)
 """Every option of `train` that sets a field of the run's configuration."""
 
 
@@ -66,7 +75,7 @@ def register(
         help="with --seeds: processes to split the seeds over, one batch each (a batch trains "
         "on one core)",
     )
-    for each in _EVERY:
+    for each in (*_EVERY, _INIT):
         each.add_to(train)
     add_options(train)
     train.add_argument("--out", type=Path, required=True, help="run folder")
@@ -125,7 +134,9 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
     """The run `train` was asked for: --config's fields (else TrainConfig's defaults for the
     robot), under the options given."""
     base = None if args.config is None else _saved_config(args.config)
-    return configured(args, _CONFIG_OPTIONS, base)
+    config = configured(args, _CONFIG_OPTIONS, base)
+    # another source than --config's: the trainer takes its file's hash afresh
+    return config if args.init is None else replace(config, init_sha256=None)
 
 
 def _saved_config(path: Path) -> TrainConfig:

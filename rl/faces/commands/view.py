@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from rl.faces.commands.best import add_best
+from rl.faces.commands.policy_source import add_policy_source, policy_source
 from rl.faces.commands.values import finite, numbers, size
 
 __all__ = ["register", "run"]
@@ -26,7 +26,7 @@ def register(
         "standing pose (or a trajectory of its configurations), in the live meshcat viewer; "
         "--html and --video write files instead.",
     )
-    view.add_argument("run_dir", type=Path, nargs="?", help="a training run's folder")
+    add_policy_source(view, "a training run's folder")
     view.add_argument("--robot", help="show this robot instead of a run (see `guidewalk robots`)")
     view.add_argument(
         "--trajectory",
@@ -41,7 +41,6 @@ def register(
         help="replay with the run's parent system at this strength (drawn as an arrow)",
     )
     view.add_argument("--seed", type=int, default=0, help="the start, as evaluate --seed")
-    add_best(view)
     view.add_argument("--html", type=Path, help="write a standalone HTML animation")
     view.add_argument("--video", type=Path, help="write a GIF or MP4 (MuJoCo offscreen)")
     view.add_argument(
@@ -102,12 +101,14 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 
 def _replay(args: argparse.Namespace):
     """The replay `view` shows and what it is of."""
-    if (args.run_dir is None) == (args.robot is None):
-        raise ValueError("view takes either a run folder or --robot NAME")
+    run_dir, best = policy_source(args)
+    if (run_dir is None) == (args.robot is None):
+        raise ValueError("view takes either a run folder, --pretrained NAME or --robot NAME")
     if args.robot is None:
         from rl.faces.replay import run_replay
 
-        return run_replay(args.run_dir, args.seed, args.assistance, args.best), str(args.run_dir)
+        source = args.pretrained or str(run_dir)
+        return run_replay(run_dir, args.seed, args.assistance, best), source
     from rl.faces.replay import load_trajectory, pose_replay
     from robots.registry import get_robot
 
