@@ -168,6 +168,15 @@ class TrainConfig:
     trained in when the profile changes later."""
     ddpg: DDPGConfig | None = None
     """DDPG's hyperparameters; None: `default_learner` of the robot."""
+    init: str | None = None
+    """The policy to fine-tune (`rl.learning.fine_tuning`): a run folder (its best policy, else
+    its final one), a policy file or a shipped policy's name such as infant-planar/p+or. The
+    actor, the critic where the source keeps one, and the first `learning_starts` steps'
+    actions (plus the exploration noise) come from it; a run records its file's absolute path
+    (a shipped one's name)."""
+    init_sha256: str | None = None
+    """The SHA-256 of `init`'s file, which the trainer records; a run trained again from its
+    config.json refuses a file that has changed since."""
 
     def __post_init__(self) -> None:
         if self.parent not in ("tuned", "none"):
@@ -254,6 +263,8 @@ class TrainConfig:
             deadband=dict(p.deadband if self.deadband is None else self.deadband),
             env_kwargs=self.environment_arguments(),
             env_complete=True,
+            # a fine-tuned run's buffer starts with its policy's behaviour, not random actions
+            ddpg=replace(self.ddpg, warmup="policy") if self.init else self.ddpg,
         )
 
     def environment_arguments(self) -> dict[str, Any]:

@@ -6,7 +6,8 @@ A run folder holds
 | -------------------- | ---------------------------------------------------------------------- |
 | `config.json`        | the resolved `TrainConfig` (`guidewalk train --config` takes it back)    |
 | `provenance.json`    | per training session (start, resumes): step, code commit, library        |
-|                      | versions, CPU (`rl.learning.provenance`)                                 |
+|                      | versions, CPU (`rl.learning.provenance`); a fine-tuned run's first one   |
+|                      | the policy it started from (`rl.learning.fine_tuning`)                   |
 | `progress.csv`       | one row per iteration: the unassisted evaluation, assistance, returns   |
 | `schedule_log.json`  | the assistance schedule's decisions                                      |
 | `checkpoint.pt`      | everything a resume needs, as tensors and plain data (`torch.save`,    |
@@ -18,6 +19,9 @@ A run folder holds
 | `policy.zip`,        | a Stable-Baselines3 run's (`rl.learning.sb3_baseline`) instead of the    |
 | `best_policy.zip`    | two above                                                                |
 | `tensorboard/`       | TensorBoard scalars                                                      |
+
+A shipped policy (`rl.learning.pretrained`) is such a folder cut down to config.json,
+provenance.json, progress.csv and best_policy.pt.
 
 Runs of several seeds trained together (`guidewalk train --seeds`) each have such a folder,
 OUT/seed<S> (`RunDir.seed_folder`).
@@ -41,7 +45,7 @@ import numpy as np
 import torch
 
 from rl.learning.config import TrainConfig
-from rl.learning.ddpg import DDPG
+from rl.learning.policy import Policy
 from rl.learning.provenance import differences, provenance
 from toolbox.errors import GuidewalkError
 
@@ -195,9 +199,9 @@ class RunDir:
             return self.path / (self.SB3_BEST_POLICY if best else self.SB3_POLICY)
         return self.path / (self.BEST_POLICY if best else self.POLICY)
 
-    def load_policy(self, best: bool = False) -> tuple[DDPG | SB3Policy, TrainConfig]:
-        """The trained agent (the final policy, or with `best` the best one) and the run's
-        configuration; an SB3 run's policy behind the same `predict`."""
+    def load_policy(self, best: bool = False) -> tuple[Policy | SB3Policy, TrainConfig]:
+        """The trained policy (the final one, or with `best` the best one), to act with, and
+        the run's configuration; an SB3 run's policy behind the same `predict`."""
         data = self.read_config()  # read once: it also says which learner's files to load
         config, sb3 = TrainConfig.from_dict(data), data.get("learner") == self.SB3_LEARNER
         path = self._policy_path(best, sb3)
@@ -209,7 +213,7 @@ class RunDir:
         if not path.exists():
             raise FileNotFoundError(f"{path} not found: is {self.path} a finished guidewalk run?")
         try:
-            agent = SB3Policy(path) if sb3 else DDPG.load(path)
+            agent = SB3Policy(path) if sb3 else Policy.load(path)
         except Exception as exc:
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise CheckpointError(f"{path} cannot be loaded ({reason})") from None
@@ -226,12 +230,13 @@ class RunDir:
         return json.loads(path.read_text())
 
     # -- provenance -----------------------------------------------------------------------
-    def record_session(self, step: int) -> list[str]:
-        """Append this machine's `provenance` to the run's sessions, as of `step`; returns what
-        differs from the session the run began with (empty for a new run)."""
+    def record_session(self, step: int, **extra: Any) -> list[str]:
+        """Append this machine's `provenance` to the run's sessions, as of `step`, with `extra`
+        (plain data, e.g. the policy a fine-tuned run starts from); returns what differs from
+        the session the run began with (empty for a new run)."""
         path = self.path / self.PROVENANCE
         sessions = json.loads(path.read_text()) if path.exists() else []
-        now = {"step": int(step), **provenance()}
+        now = {"step": int(step), **provenance(), **extra}
         _atomic_write(path, json.dumps([*sessions, now], indent=2).encode())
         return differences(sessions[0], now) if sessions else []
 
