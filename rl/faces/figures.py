@@ -24,7 +24,12 @@ from toolbox.plots import (
     point_markers,
 )
 
-__all__ = ["plot_assistance_schedule", "read_schedule", "write_run_figures"]
+__all__ = [
+    "plot_assistance_schedule",
+    "read_schedule",
+    "write_controller_figures",
+    "write_run_figures",
+]
 
 DPI = 120
 
@@ -86,17 +91,40 @@ def write_run_figures(
         ),
     }
     title = f"Unassisted rollout of {run_dir.name} ({replay.times[-1]:.2f} s)"
-    figures["orthant_timeline"] = _save(
-        plot_orthant_timeline(replay.times, replay.states, automaton, title=title),
-        out / "orthant_timeline.png",
-    )
-    figures["phase_portrait"] = _save(
-        plot_phase_portrait(replay.states, title=title), out / "phase_portrait.png"
-    )
+    figures.update(_rollout_figures(replay, automaton, title, out))
+    return {name: str(path) for name, path in figures.items()}
+
+
+def write_controller_figures(robot: str, out: str | Path, seed: int = 0) -> dict[str, str]:
+    """The orthant timeline, phase portrait and footfall diagram of a walk of `robot`'s stepping
+    controller (`guidewalk baseline ROBOT`'s, from its start `seed`) into `out`; returns name ->
+    path."""
+    from rl.faces.replay import controller_replay
+
+    replay = controller_replay(robot, seed)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    title = f"Stepping controller on {robot} ({replay.times[-1]:.2f} s)"
+    figures = _rollout_figures(replay, "harnack", title, out)
+    return {name: str(path) for name, path in figures.items()}
+
+
+def _rollout_figures(replay: Replay, automaton: str, title: str, out: Path) -> dict[str, Path]:
+    """The figures of one rollout: orthant timeline, phase portrait and, for robots with
+    feet, the footfall diagram."""
+    figures = {
+        "orthant_timeline": _save(
+            plot_orthant_timeline(replay.times, replay.states, automaton, title=title),
+            out / "orthant_timeline.png",
+        ),
+        "phase_portrait": _save(
+            plot_phase_portrait(replay.states, title=title), out / "phase_portrait.png"
+        ),
+    }
     if replay.contacts is not None and replay.contacts.any():  # the compass's feet are pinned
         feet_ahead = replay.feet[:, :, 0] - replay.body_positions(replay.pelvis)[:, None, 0]
         figures["footfalls"] = _save(
             plot_footfalls(replay.times, replay.contacts, feet_ahead, title=title),
             out / "footfalls.png",
         )
-    return {name: str(path) for name, path in figures.items()}
+    return figures

@@ -21,7 +21,14 @@ from robots.description import RobotDescription
 from robots.mjcf import mujoco_model, mujoco_state
 from robots.registry import ROBOTS, get_robot
 
-__all__ = ["Replay", "load_trajectory", "pose_replay", "record_rollout", "run_replay"]
+__all__ = [
+    "Replay",
+    "controller_replay",
+    "load_trajectory",
+    "pose_replay",
+    "record_rollout",
+    "run_replay",
+]
 
 
 @dataclass(frozen=True)
@@ -179,5 +186,20 @@ def run_replay(
     try:
         description = env_description(env) or get_robot(config.robot).description()
         return record_rollout(env, lambda obs: agent.predict(obs)[0], description, seed)
+    finally:
+        env.close()
+
+
+def controller_replay(robot: str, seed: int = 0) -> Replay:
+    """A walk of `robot`'s stepping controller with its tuned gains, unassisted, from the start
+    that `guidewalk baseline ROBOT --seed SEED` takes first."""
+    from rl.learning.baselines import stepping_env, stepping_policy
+    from rl.learning.config import env_description
+
+    env = stepping_env(robot)
+    try:
+        policy = stepping_policy(env)
+        description = env_description(env) or get_robot(robot).description()
+        return record_rollout(env, policy, description, seed)
     finally:
         env.close()

@@ -1,12 +1,13 @@
 """The policy that `evaluate`, `view` and `figures` act with: a run folder's (with --best, its
-best one) or a shipped one by name (--pretrained, `rl.learning.pretrained`)."""
+best one) or a shipped one by name (--pretrained, `rl.learning.pretrained`); `view` and
+`figures` also take a robot's stepping controller (--controller, `controllers.stepping`)."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-__all__ = ["add_policy_source", "policy_source", "required_source"]
+__all__ = ["add_controller", "add_policy_source", "policy_source", "required_source"]
 
 
 def add_policy_source(parser: argparse.ArgumentParser, run_help: str) -> None:
@@ -27,9 +28,25 @@ def add_policy_source(parser: argparse.ArgumentParser, run_help: str) -> None:
     )
 
 
+def add_controller(parser: argparse.ArgumentParser) -> None:
+    """--controller ROBOT: the robot's stepping controller with its tuned gains instead of a
+    policy (what `guidewalk baseline ROBOT` judges)."""
+    from rl.faces.commands.baseline import STEPPING_ROBOTS
+
+    parser.add_argument(
+        "--controller",
+        metavar="ROBOT",
+        choices=STEPPING_ROBOTS,
+        help="the robot's stepping controller (tuned gains) in place of a policy: "
+        + ", ".join(STEPPING_ROBOTS),
+    )
+
+
 def policy_source(args: argparse.Namespace) -> tuple[Path | None, bool]:
     """The run folder given (None if none) and whether its best policy; for --pretrained, the
     shipped policy's folder (a run folder of its best policy)."""
+    if getattr(args, "controller", None) is not None and (args.run_dir or args.pretrained):
+        raise ValueError("give a run folder, --pretrained NAME or --controller ROBOT, one of them")
     if args.pretrained is None:
         return args.run_dir, args.best
     if args.run_dir is not None:

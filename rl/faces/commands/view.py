@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from rl.faces.commands.policy_source import add_policy_source, policy_source
+from rl.faces.commands.policy_source import add_controller, add_policy_source, policy_source
 from rl.faces.commands.values import finite, numbers, size
 
 __all__ = ["register", "run"]
@@ -27,6 +27,7 @@ def register(
         "--html and --video write files instead.",
     )
     add_policy_source(view, "a training run's folder")
+    add_controller(view)
     view.add_argument("--robot", help="show this robot instead of a run (see `guidewalk robots`)")
     view.add_argument(
         "--trajectory",
@@ -102,8 +103,16 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 def _replay(args: argparse.Namespace):
     """The replay `view` shows and what it is of."""
     run_dir, best = policy_source(args)
-    if (run_dir is None) == (args.robot is None):
-        raise ValueError("view takes either a run folder, --pretrained NAME or --robot NAME")
+    sources = (run_dir is not None) + (args.robot is not None) + (args.controller is not None)
+    if sources != 1:
+        raise ValueError(
+            "view takes one of a run folder, --pretrained NAME, --controller ROBOT or --robot NAME"
+        )
+    if args.controller is not None:
+        from rl.faces.replay import controller_replay
+
+        replay = controller_replay(args.controller, args.seed)
+        return replay, f"stepping controller on {args.controller}"
     if args.robot is None:
         from rl.faces.replay import run_replay
 
