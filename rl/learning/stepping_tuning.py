@@ -78,6 +78,8 @@ _LATERAL = (
     "yaw_gain",
     "yaw_damping",
 )
+BAND_WEIGHT = 5.0
+"""`band_cost`'s charge (m) per relative miss of a band criterion."""
 PUSH = 2.0
 """Impulse (N s) of the pushed starts: the band's robustness is judged under it."""
 
@@ -85,8 +87,9 @@ PUSH = 2.0
 def band_cost(summary: Mapping[str, Any], band: GaitBand, duration: float) -> float:
     """Lower is better, in metres: minus the mean distance walked (each capped at the band's
     top speed), plus 2 per fall and 5 per whole episode's time lost to falls (so that lasting
-    longer counts before walking does), plus, per band criterion the medians miss, 2 per
-    relative miss (how far outside the range, over the range's width)."""
+    longer counts before walking does), plus, per band criterion the medians miss, 5 per
+    relative miss (how far outside the range, over the range's width): enough that a walk
+    inside the band beats a longer one outside it (a cadence 10 % over the range costs a metre)."""
     episodes = summary["per_episode"]
     cap = (band.speed[1] if band.speed else 1.0) * duration
     cost = -float(np.mean([min(max(e["distance"], -cap), cap) for e in episodes]))
@@ -117,12 +120,12 @@ def band_cost(summary: Mapping[str, Any], band: GaitBand, duration: float) -> fl
     ]
     for key, bounds in ranges:
         if bounds is not None:
-            cost += 2.0 * miss(summary[key], *bounds)
+            cost += BAND_WEIGHT * miss(summary[key], *bounds)
     for key, low, high in limits:
         if low is not None:
-            cost += 2.0 * miss(summary[key], low, low + max(abs(low), 0.1))
+            cost += BAND_WEIGHT * miss(summary[key], low, low + max(abs(low), 0.1))
         if high is not None:
-            cost += 2.0 * miss(summary[key], high - max(abs(high), 0.1), high)
+            cost += BAND_WEIGHT * miss(summary[key], high - max(abs(high), 0.1), high)
     return cost
 
 
@@ -257,6 +260,7 @@ def tune_and_keep(
     on the search's own starts, it is kept in `folder` with `command` (after the `stages`, the
     commands that tuned the gains it started from), the commit, the search's figures and the
     reference walk; returns all that and whether it was kept."""
+    commit = provenance()["commit"]  # the code that tuned, before the result is written
     kept_gains, stages = None, []
     if from_kept and (folder / f"{robot}.json").exists():
         kept_gains = load_gains(robot, folder)
@@ -284,7 +288,7 @@ def tune_and_keep(
     record = {
         "command": command,
         "stages": stages,
-        "commit": provenance()["commit"],
+        "commit": commit,
         "search": {**result.record(), "kept_cost": rival if kept_gains is not None else None},
         "distance_3_starts": check["distance"],
         "walk": _headline(walk),
