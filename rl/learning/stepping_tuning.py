@@ -86,21 +86,29 @@ PUSH = 2.0
 
 def band_cost(summary: Mapping[str, Any], band: GaitBand, duration: float) -> float:
     """Lower is better, in metres: minus the mean distance walked (each capped at the band's
-    top speed), plus 2 per fall and 5 per whole episode's time lost to falls (so that lasting
-    longer counts before walking does), plus, per band criterion the medians miss, 5 per
-    relative miss (how far outside the range, over the range's width): enough that a walk
-    inside the band beats a longer one outside it (a cadence 10 % over the range costs a metre)."""
+    top speed); plus, per band criterion the medians miss, 5 per relative miss (how far outside
+    the range, over the range's width, at most 1), so that a walk inside the band beats a
+    longer one outside it (a cadence 10 % over the range costs a metre); plus 2 per fall, and
+    per whole episode's time lost to falls 5 more than all the band's charges together, so
+    that lasting longer counts before walking does and falling never pays."""
     episodes = summary["per_episode"]
     cap = (band.speed[1] if band.speed else 1.0) * duration
+    misses = _band_misses(summary, band)
+    lost = float(np.mean([1.0 - e["duration"] / duration for e in episodes]))
     cost = -float(np.mean([min(max(e["distance"], -cap), cap) for e in episodes]))
+    cost += BAND_WEIGHT * sum(misses)
     cost += 2.0 * summary["falls"] / summary["episodes"]
-    cost += 5.0 * float(np.mean([1.0 - e["duration"] / duration for e in episodes]))
+    return cost + (5.0 + BAND_WEIGHT * len(misses)) * lost
+
+
+def _band_misses(summary: Mapping[str, Any], band: GaitBand) -> list[float]:
+    """Each band criterion's relative miss by the summary's medians, in [0, 1]."""
 
     def miss(value: float, low: float, high: float) -> float:
         if not math.isfinite(value):
             return 1.0
         width = max(high - low, 1e-3)
-        return max(low - value, value - high, 0.0) / width
+        return min(max(low - value, value - high, 0.0) / width, 1.0)
 
     ranges = [
         ("speed", band.speed),
@@ -118,15 +126,13 @@ def band_cost(summary: Mapping[str, Any], band: GaitBand, duration: float) -> fl
         ("heading_drift", None, band.max_heading_drift),
         ("upright", band.min_upright, None),
     ]
-    for key, bounds in ranges:
-        if bounds is not None:
-            cost += BAND_WEIGHT * miss(summary[key], *bounds)
+    misses = [miss(summary[key], *bounds) for key, bounds in ranges if bounds is not None]
     for key, low, high in limits:
         if low is not None:
-            cost += BAND_WEIGHT * miss(summary[key], low, low + max(abs(low), 0.1))
+            misses.append(miss(summary[key], low, low + max(abs(low), 0.1)))
         if high is not None:
-            cost += BAND_WEIGHT * miss(summary[key], high - max(abs(high), 0.1), high)
-    return cost
+            misses.append(miss(summary[key], high - max(abs(high), 0.1), high))
+    return misses
 
 
 @dataclass(frozen=True)
