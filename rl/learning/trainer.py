@@ -48,6 +48,7 @@ from rl.learning.evaluation import (
 from rl.learning.fine_tuning import InitMismatchError, find_init, start_from
 from rl.learning.provenance import MixedRunWarning
 from rl.learning.run_dir import CheckpointError, RunDir
+from rl.learning.timings import Timings
 from toolbox.errors import GuidewalkError
 
 __all__ = [
@@ -107,6 +108,8 @@ class Trainer:
         self.obs, _ = self.env.reset(seed=c.seed)
         self.episode_return = 0.0
         self.iteration_returns: list[float] = []
+        self.timings = Timings()
+        """Where the run's time goes; `run_batch` gives the runs of a batch one to share."""
         self._writer = None
 
     # -- construction ------------------------------------------------------------------------
@@ -149,28 +152,32 @@ class Trainer:
     def _record(self, action: np.ndarray) -> bool:
         """Step the environment with `action` and store the transition (and its mirror image);
         returns whether the agent may update now, which it may not while refilling."""
-        next_obs, reward, terminated, truncated, _ = self.env.step(action)
-        if self.mirror is not None:  # the same step with the legs' roles exchanged
-            m = self.mirror
-            self.agent.buffer.add(
-                m.obs(self.obs), m.action(action), float(reward), m.obs(next_obs), terminated
-            )
-        # refilling: updates resume at `refill` transitions
-        refilling = self.buffer_emptied and self.agent.buffer.size + 1 < self.config.refill
-        self.agent.store(self.obs, action, float(reward), next_obs, terminated, truncated)
+        with self.timings.part("env"):
+            next_obs, reward, terminated, truncated, _ = self.env.step(action)
+        with self.timings.part("update"):
+            if self.mirror is not None:  # the same step with the legs' roles exchanged
+                m = self.mirror
+                self.agent.buffer.add(
+                    m.obs(self.obs), m.action(action), float(reward), m.obs(next_obs), terminated
+                )
+            # refilling: updates resume at `refill` transitions
+            refilling = self.buffer_emptied and self.agent.buffer.size + 1 < self.config.refill
+            self.agent.store(self.obs, action, float(reward), next_obs, terminated, truncated)
         self.episode_return += float(reward)
         self.step += 1
         if terminated or truncated:
             self.iteration_returns.append(self.episode_return)
             self.episodes += 1
             self.episode_return = 0.0
-            self.obs, _ = self.env.reset()
+            with self.timings.part("env"):
+                self.obs, _ = self.env.reset()
         else:
             self.obs = next_obs
         return not refilling
 
     def _end_iteration(self, steps_per_s: float) -> dict[str, Any]:
-        evaluation = self.evaluate(assistance=None)
+        with self.timings.part("evaluation"):
+            evaluation = self.evaluate(assistance=None)
         train_return = (
             float(np.mean(self.iteration_returns))
             if self.iteration_returns
@@ -258,7 +265,8 @@ class Trainer:
 
     def _trial(self, x: np.ndarray) -> float:
         """The curriculum's evaluate(x): mean return of rollouts at assistance x."""
-        return float(self.evaluate(x, self.config.trial_episodes)["return"])
+        with self.timings.part("evaluation"):
+            return float(self.evaluate(x, self.config.trial_episodes)["return"])
 
     # -- files -------------------------------------------------------------------------------
 
@@ -347,12 +355,18 @@ def parent_system(config: TrainConfig, env: gym.Env) -> ParentSystem:
     )
 
 
-def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[str, Any]]:
+def run_batch(
+    trainers: Sequence[Trainer], progress: bool = True, timings: Timings | None = None
+) -> list[dict[str, Any]]:
     """Train `trainers` (runs of one learner config, e.g. seeds) to their `config.steps`
     together: their agents as one `DDPGBatch`, their environments stepped in turn. Each run's
     iterations, evaluations, schedule, files and checkpoints are its own, as alone; only the
-    timing columns see the batch. Returns each run's last evaluation ({} if it had no steps
+    timing columns see the batch, and `timings` (by default a new one), which the runs share
+    since their updates are one. Returns each run's last evaluation ({} if it had no steps
     left)."""
+    timings = Timings() if timings is None else timings
+    for t in trainers:
+        t.timings = timings
     learner = DDPGBatch([t.agent for t in trainers])
     settled = [
         t.step >= t.config.steps and (t.run_dir / RunDir.SELECTION).exists() for t in trainers
@@ -390,8 +404,11 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
             ticks = min(iteration[i][1] - trainers[i].step for i in running)
             observations = [t.obs if i in running else None for i, t in enumerate(trainers)]
             for _ in range(ticks):
-                actions = learner.act(observations, explore=True)
-                learner.train([i for i in running if trainers[i]._record(actions[i])])
+                with timings.part("update"):
+                    actions = learner.act(observations, explore=True)
+                stored = [i for i in running if trainers[i]._record(actions[i])]
+                with timings.part("update"):
+                    learner.train(stored)
                 for i in running:
                     observations[i] = trainers[i].obs
                 bar.update(len(running))
@@ -402,7 +419,8 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
                     continue
                 iteration[i] = None
                 t.wall_time += now - started
-                last[i] = row = t._end_iteration((t.step - begin) / (now - started))
+                with timings.part("iteration"):
+                    last[i] = row = t._end_iteration((t.step - begin) / (now - started))
                 seed = {} if len(trainers) == 1 else {"seed": t.config.seed}
                 bar.set_postfix(
                     **seed,
@@ -411,11 +429,13 @@ def run_batch(trainers: Sequence[Trainer], progress: bool = True) -> list[dict[s
                 )
                 c = t.config
                 if t.step % c.checkpoint_every < c.eval_every or t.step >= c.steps:
-                    t.save_checkpoint()
+                    with timings.part("checkpoint"):
+                        t.save_checkpoint()
     for t, done in zip(trainers, settled, strict=True):
         if not done:
             t.agent.save(t.run_dir.policy_path())
-            t.select_best()
+            with timings.part("selection"):
+                t.select_best()
     return last
 
 

@@ -1,8 +1,9 @@
-"""`guidewalk bench env|train|learn`: figures of speed and of learning, not pass/fail."""
+"""`guidewalk bench env|train|trainer|learn`: figures of speed and of learning, not pass/fail."""
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from typing import Any
 
 from rl.faces.commands.config_options import (
@@ -18,6 +19,10 @@ __all__ = ["register"]
 
 _OWN_OPTIONS = tuple(option(name) for name in ("robot", "steps", "reward", "parent"))
 """The options of `bench learn` that set its runs' configuration, besides the shared ones."""
+_TRAINER_OPTIONS = tuple(
+    option(name) for name in ("robot", "reward", "parent", "eval_every", "checkpoint_every")
+)
+"""The options of `bench trainer` that set its runs' configuration, besides the shared ones."""
 
 
 def register(
@@ -60,6 +65,31 @@ def register(
         "ratio to one learner, FLOP share, peak memory and full replay-buffer bytes",
     )
     bench_train.set_defaults(run=_run_train)
+    bench_trainer = kinds.add_parser(
+        "trainer",
+        parents=[common],
+        help="the whole trainer against its bare learner: steps/s, ratio, and where the "
+        "trainer's time goes",
+        description="Train as `train --robot R --steps N` would (the profile's parent, mirrored "
+        "transitions, evaluations, checkpoints, best-policy selection), seeds 0..K-1 in one "
+        "batch, and the bare learner of the same settings on the same environment beside it. "
+        "Prints the trainer's time in shares (update, env step with parent and reward, "
+        "evaluation, checkpoint, other) and its steps/s against the learner's. Below "
+        "--checkpoint-every steps, the evaluation and checkpoint intervals are scaled by "
+        "--steps over it; the shares count evaluations, checkpoints and the final selection "
+        "at the proportion they have in a run of the given intervals and the default length. "
+        "Figures, not pass/fail.",
+    )
+    for each in _TRAINER_OPTIONS:
+        each.add_to(bench_trainer)
+    bench_trainer.add_argument(
+        "--seeds", type=int, default=1, metavar="K", help="seeds 0..K-1, trained in one batch"
+    )
+    bench_trainer.add_argument(
+        "--steps", type=int, default=20_000, help="training steps of each seed"
+    )
+    add_options(bench_trainer)
+    bench_trainer.set_defaults(run=_run_trainer, render=_render_trainer)
     bench_learn = kinds.add_parser(
         "learn",
         parents=[common],
@@ -77,7 +107,14 @@ def register(
     option("parent").add_to(bench_learn, default="none")
     add_options(bench_learn)
     bench_learn.set_defaults(run=_run_learn)
-    parsers.update({"bench env": env, "bench train": bench_train, "bench learn": bench_learn})
+    parsers.update(
+        {
+            "bench env": env,
+            "bench train": bench_train,
+            "bench trainer": bench_trainer,
+            "bench learn": bench_learn,
+        }
+    )
 
 
 def _bench_robots() -> tuple[str, ...]:
@@ -110,6 +147,42 @@ def _run_train(args: argparse.Namespace) -> dict[str, Any]:
             profile(args.robot).env_id, hidden=args.net, steps=args.steps, seeds=args.seeds
         ),
     }
+
+
+def _run_trainer(args: argparse.Namespace) -> dict[str, Any]:
+    from rl.faces.bench_trainer import benchmark_trainer
+
+    config = configured(args, (*_TRAINER_OPTIONS, *RUN_OPTIONS, *LEARNER_OPTIONS))
+    return benchmark_trainer(replace(config, steps=args.steps), seeds=args.seeds)
+
+
+def _render_trainer(result: dict[str, Any]) -> str:
+    """The shares as a table under the run's figures."""
+    from rl.faces.bench_trainer import SHARES
+
+    i = result["intervals"]
+    lines = [
+        f"{result['robot']}, {result['seeds']} seed(s) x {result['steps']} steps; evaluation "
+        f"every {i['eval_every']}, checkpoint every {i['checkpoint_every']} steps (defaults "
+        f"scaled by {i['scaled_by']:.4g})",
+        f"{'part':<12}{'seconds':>10}{'share':>9}",
+    ]
+    seconds = result["seconds"]
+    measured = {
+        **seconds,
+        "evaluation": seconds["evaluation"] + seconds["selection"],
+        "other": seconds["other"] + seconds["iteration"],
+    }
+    for name in SHARES:
+        lines.append(f"{name:<12}{measured[name]:>10.2f}{result['shares'][name]:>9.1%}")
+    lines.append(
+        f"trainer {result['trainer_steps_per_s']:.1f} steps/s, bare learner "
+        f"{result['learner_steps_per_s']:.1f} steps/s: ratio {result['ratio']:.3f}"
+    )
+    lines.append(
+        "(shares and trainer steps/s at the default intervals' proportion; seconds measured)"
+    )
+    return "\n".join(lines)
 
 
 def _run_learn(args: argparse.Namespace) -> dict[str, Any]:
