@@ -4,6 +4,7 @@ survive a mistaken train, evaluation."""
 import csv
 import json
 import pickle
+import shutil
 from dataclasses import replace
 
 import numpy as np
@@ -15,6 +16,7 @@ from rl.learning.config import TrainConfig, default_learner
 from rl.learning.ddpg import DDPGConfig
 from rl.learning.evaluation import evaluate_run
 from rl.learning.experiment import ExperimentResumeError, run_experiment
+from rl.learning.replay_log import ReplayLog
 from rl.learning.run_dir import CheckpointError, RunDir, RunExistsError
 from rl.learning.trainer import Trainer, train, train_seeds
 from rl.profiles import PROFILES, NoProfileError
@@ -25,15 +27,14 @@ CHECKPOINT = RunDir.CHECKPOINT
 TIMING = ("steps_per_s", "wall_time")
 
 
+SMALL = DDPGConfig(hidden=(32, 32), learning_starts=200, batch_size=64)
+
+
 def tiny(steps: int, robot: str = "compass", **overrides) -> TrainConfig:
     return TrainConfig(
         robot=robot,
         steps=steps,
-        eval_every=300,
-        checkpoint_every=600,
-        seed=3,
-        ddpg=DDPGConfig(hidden=(32, 32), learning_starts=200, batch_size=64),
-        **overrides,
+        **{"eval_every": 300, "checkpoint_every": 600, "seed": 3, "ddpg": SMALL, **overrides},
     )
 
 
@@ -77,8 +78,98 @@ def test_resumed_run_equals_uninterrupted(tmp_path, robot):
 
 def test_checkpoint_holds_only_tensors_and_plain_data(finished):
     state = torch.load(finished / CHECKPOINT, weights_only=True)  # runs no pickled code
-    assert state["format"] == 2 and state["counters"]["step"] == 1200
+    assert state["format"] == 3 and state["counters"]["step"] == 1200
     assert len(state["env"]["physics"]) > 4 and state["env"]["gait"]["stance"] in (0, 1)
+    assert "buffer" not in state["agent"]
+
+
+def test_each_checkpoint_writes_only_the_transitions_added_since_the_last(finished):
+    replay = torch.load(finished / CHECKPOINT, weights_only=True)["replay"]
+    assert (replay["pos"], replay["size"], replay["added"]) == (1200, 1200, 1200)
+    segments = [(s["file"], s["first"], s["end"]) for s in replay["segments"]]
+    assert segments == [("0-600.f32", 0, 600), ("600-1200.f32", 600, 1200)]
+    # a compass transition: observation 4, action 2, reward 1, next observation 4, nonterminal 1
+    sizes = sorted(path.stat().st_size for path in (finished / RunDir.REPLAY).iterdir())
+    assert sizes == [600 * 12 * 4] * 2
+
+
+class Killed(BaseException):
+    """A run's end where it stands, as by kill -9: nothing after it runs."""
+
+
+def _kill_at(monkeypatch, step: int, where: str) -> None:
+    """Stop the run at its checkpoint of `step`, once its replay segment is written: "before"
+    the checkpoint replaces the last one, or "after" that, before the segments it no longer
+    needs are removed (a compass run without a clear adds a transition a step)."""
+    if where == "before":
+        owner, name, step_of = RunDir, "write_checkpoint", lambda state: state["counters"]["step"]
+    else:
+        owner, name, step_of = ReplayLog, "commit", lambda record: record["added"]
+    original = getattr(owner, name)
+
+    def killed(self, data):
+        if step_of(data) == step:
+            raise Killed
+        return original(self, data)
+
+    monkeypatch.setattr(owner, name, killed)
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_a_run_killed_between_a_buffer_append_and_its_checkpoint_resumes_exactly(
+    tmp_path, monkeypatch, where
+):
+    # 1000 transitions: the ring wraps at step 1000, between the checkpoints of 900 and 1200
+    config = tiny(1500, eval_every=300, checkpoint_every=300, ddpg=replace(SMALL, buffer_size=1000))
+    train(config, tmp_path / "whole", progress=False)
+    with monkeypatch.context() as patch:
+        _kill_at(patch, 1200, where)
+        with pytest.raises(Killed):
+            train(config, tmp_path / "killed", progress=False)
+    resumed = Trainer.resume(tmp_path / "killed")
+    assert resumed.step == (900 if where == "before" else 1200)
+    resumed.run(progress=False)
+    assert rows(tmp_path / "killed" / "progress.csv") == rows(tmp_path / "whole" / "progress.csv")
+    ours, theirs = (Trainer.resume(tmp_path / name).agent.buffer for name in ("killed", "whole"))
+    assert (
+        (ours.pos, ours.size, ours.added)
+        == (theirs.pos, theirs.size, theirs.added)
+        == (
+            500,
+            1000,
+            1500,
+        )
+    )
+    for name in ours.FIELDS:
+        np.testing.assert_array_equal(getattr(ours, name), getattr(theirs, name))
+    # the segments that hold no transition of the buffer any more are gone
+    kept = sorted(path.name for path in (tmp_path / "killed" / RunDir.REPLAY).iterdir())
+    assert kept == ["1200-1500.f32", "300-600.f32", "600-900.f32", "900-1200.f32"]
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (lambda data: data[:-4], "truncated or corrupted"),
+        (lambda data: data[:100] + bytes([data[100] ^ 1]) + data[101:], "CRC-32"),
+        (None, "is missing"),
+    ],
+)
+def test_a_damaged_replay_segment_is_refused_in_one_line(
+    tmp_path, finished, capsys, damage, message
+):
+    broken = tmp_path / "broken"
+    shutil.copytree(finished, broken)
+    segment = broken / RunDir.REPLAY / "600-1200.f32"
+    if damage is None:
+        segment.unlink()
+    else:
+        segment.write_bytes(damage(segment.read_bytes()))
+    with pytest.raises(CheckpointError, match=message):
+        Trainer.resume(broken)
+    code = guidewalk.main(["train", "--out", str(broken), "--resume", "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and str(segment) in err and len(err.strip().splitlines()) == 1
 
 
 def test_old_pickled_checkpoint_is_refused_in_one_line(tmp_path, capsys):

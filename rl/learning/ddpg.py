@@ -200,6 +200,10 @@ class ReplayBuffer:
         """Row the next transition goes to."""
         self.size = 0
         """Transitions held (at most capacity)."""
+        self.added = 0
+        """Transitions added in the buffer's life, a clear included: transition n (from 0) of
+        those held is in row (pos - (added - n)) mod capacity, by which a run folder's replay
+        log (`rl.learning.replay_log`) knows which rows are new since its last write."""
         arrays = [getattr(self, name) for name in self.FIELDS]
         self._views = [torch.from_numpy(a) for a in arrays]
         self._batch = tuple(torch.empty(batch_size, a.shape[1]) for a in arrays)
@@ -221,6 +225,7 @@ class ReplayBuffer:
         self.nonterminal[i] = 0.0 if terminated else 1.0
         self.pos = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
+        self.added += 1
 
     def clear(self) -> None:
         """Forget every transition (the arrays stay allocated)."""
@@ -240,16 +245,17 @@ class ReplayBuffer:
         return out
 
     def state_dict(self) -> dict[str, Any]:
-        """Copies of the filled rows (as tensors, which torch.save stores natively), pos, size."""
+        """Copies of the filled rows (as tensors, which torch.save stores natively), pos, size,
+        added."""
         rows = {name: torch.tensor(getattr(self, name)[: self.size]) for name in self.FIELDS}
-        return {**rows, "pos": self.pos, "size": self.size}
+        return {**rows, "pos": self.pos, "size": self.size, "added": self.added}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         if state["size"] > self.capacity:
             raise ValueError(f"{state['size']} transitions do not fit in {self.capacity}")
         for name in self.FIELDS:
             getattr(self, name)[: state["size"]] = state[name].numpy()
-        self.pos, self.size = state["pos"], state["size"]
+        self.pos, self.size, self.added = state["pos"], state["size"], state["added"]
 
 
 class GaussianNoise:

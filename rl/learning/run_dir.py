@@ -10,8 +10,11 @@ A run folder holds
 |                      | the policy it started from (`rl.learning.fine_tuning`)                   |
 | `progress.csv`       | one row per iteration: the unassisted evaluation, assistance, returns   |
 | `schedule_log.json`  | the assistance schedule's decisions                                      |
-| `checkpoint.pt`      | everything a resume needs, as tensors and plain data (`torch.save`,    |
-|                      | read with `weights_only=True`: loading it runs no code)                  |
+| `checkpoint.pt`      | everything a resume needs but the replay buffer's transitions, as      |
+|                      | tensors and plain data (`torch.save`, read with `weights_only=True`:   |
+|                      | loading it runs no code), and the replay segments it needs             |
+| `replay/`            | the replay buffer's transitions, a segment file of those added since   |
+|                      | the checkpoint before per checkpoint (`rl.learning.replay_log`)          |
 | `policy.pt`          | the final policy                                                         |
 | `best_policy.pt`     | the policy of the best multi-start unassisted evaluation so far; when   |
 |                      | training ends, the best of the top candidates from more starts           |
@@ -51,8 +54,9 @@ from toolbox.errors import GuidewalkError
 
 __all__ = ["CHECKPOINT_FORMAT", "CheckpointError", "RunDir", "RunExistsError", "SB3Policy"]
 
-CHECKPOINT_FORMAT = 2
-"""Version 1 pickled the live environment and agent (checkpoint.pkl); 2 holds data only."""
+CHECKPOINT_FORMAT = 3
+"""Version 1 pickled the live environment and agent (checkpoint.pkl); 2 held data only, the
+whole replay buffer too; 3 holds the buffer's transitions in replay/."""
 PROGRESS_FIELDS = (
     "step",
     "eval_return",
@@ -98,6 +102,7 @@ class RunDir:
     PROGRESS = "progress.csv"
     SCHEDULE_LOG = "schedule_log.json"
     CHECKPOINT = "checkpoint.pt"
+    REPLAY = "replay"
     OLD_CHECKPOINT = "checkpoint.pkl"
     POLICY = "policy.pt"
     BEST_POLICY = "best_policy.pt"
@@ -132,7 +137,8 @@ class RunDir:
         return self.path / name
 
     def holds_run(self) -> bool:
-        return any((self.path / name).exists() for name in (*self.FILES, self.TENSORBOARD))
+        folders = (self.TENSORBOARD, self.REPLAY)
+        return any((self.path / name).exists() for name in (*self.FILES, *folders))
 
     @classmethod
     def refuse_runs(cls, paths: Iterable[str | Path], overwrite: bool = False) -> None:
@@ -184,7 +190,8 @@ class RunDir:
     def clear(self) -> None:
         for name in self.FILES:
             (self.path / name).unlink(missing_ok=True)
-        shutil.rmtree(self.path / self.TENSORBOARD, ignore_errors=True)
+        for folder in (self.TENSORBOARD, self.REPLAY):
+            shutil.rmtree(self.path / folder, ignore_errors=True)
 
     def is_sb3(self) -> bool:
         """Whether the run is Stable-Baselines3's."""

@@ -4,7 +4,8 @@ Training runs in iterations of `eval_every` environment steps. After each one th
 evaluated deterministically with no assistance (that is the learning curve), and the schedule
 decides the next assistance vector x = (balance, propulsion) from the iteration's returns and, for
 the curriculum, from trial rollouts at lower x. Checkpoints hold the whole training state as
-tensors and plain data (`rl.learning.run_dir`): the agent with its replay buffer and generators,
+tensors and plain data (`rl.learning.run_dir`): the agent with its generators and its replay
+buffer (each checkpoint writes the transitions added since the last, `rl.learning.replay_log`),
 the schedule, the training environment mid-episode (MuJoCo's own state, `WalkerEnv.
 episode_state`), counters; so `resume` continues exactly where it stopped: with the same seed, a
 resumed run's learning curve equals an uninterrupted one on CPU.
@@ -47,6 +48,7 @@ from rl.learning.evaluation import (
 )
 from rl.learning.fine_tuning import InitMismatchError, find_init, start_from
 from rl.learning.provenance import MixedRunWarning
+from rl.learning.replay_log import ReplayLog
 from rl.learning.run_dir import CheckpointError, RunDir
 from rl.learning.timings import Timings
 from toolbox.errors import GuidewalkError
@@ -96,6 +98,8 @@ class Trainer:
         self._apply(self.schedule.x)
         self.run_dir = out if isinstance(out, RunDir) else RunDir.create(out, overwrite)
         self.out = self.run_dir.path
+        self.replay = ReplayLog(self.run_dir / RunDir.REPLAY)
+        """The replay buffer's transitions as the last checkpoint wrote them."""
         self.step = 0
         self.episodes = 0
         self.wall_time = 0.0
@@ -280,11 +284,14 @@ class Trainer:
         self._writer.flush()
 
     def save_checkpoint(self) -> Path:
-        """Everything the next steps depend on, as tensors and plain data (`RunDir`)."""
-        return self.run_dir.write_checkpoint(
+        """Everything the next steps depend on, as tensors and plain data (`RunDir`); of the
+        replay buffer, the transitions added since the last checkpoint (`ReplayLog`)."""
+        replay = self.replay.append(self.agent.buffer)
+        path = self.run_dir.write_checkpoint(
             {
                 "config": self.config.to_dict(),
-                "agent": self.agent.state_dict(),
+                "agent": self.agent.state_dict(include_buffer=False),
+                "replay": replay,
                 "schedule": self.schedule.state_dict(),
                 "env": self.env.unwrapped.episode_state(),
                 "obs": torch.from_numpy(np.asarray(self.obs).copy()),
@@ -300,6 +307,8 @@ class Trainer:
                 "candidates": self.candidates.state_dict(),
             }
         )
+        self.replay.commit(replay)
+        return path
 
     @classmethod
     def resume(cls, out: str | Path, steps: int | None = None) -> Trainer:
@@ -318,6 +327,7 @@ class Trainer:
         trainer = cls(config, run_dir, fresh=False)
         try:
             trainer.agent.load_state_dict(state["agent"])
+            trainer.replay.load(state["replay"], trainer.agent.buffer)
             trainer.schedule.load_state_dict(state["schedule"])
             trainer._apply(trainer.schedule.x)
             trainer.env.unwrapped.restore_episode_state(state["env"])
