@@ -57,6 +57,9 @@ def test_a_batch_of_one_is_the_solo_run_bit_for_bit(tmp_path):
         ours, theirs = (torch.load(f / name, weights_only=True) for f in (batch, solo))
         pairs = list(zip(tensors(ours), tensors(theirs), strict=True))
         assert len(pairs) > 40 and all(torch.equal(a, b) for a, b in pairs)
+    ours, theirs = (sorted((f / RunDir.REPLAY).iterdir()) for f in (batch, solo))
+    assert ours and [p.name for p in ours] == [p.name for p in theirs]
+    assert all(a.read_bytes() == b.read_bytes() for a, b in zip(ours, theirs, strict=True))
     assert (batch / RunDir.CONFIG).read_text() == (solo / RunDir.CONFIG).read_text()
 
 

@@ -48,11 +48,11 @@ def register(
         help="train DDPG with the parent system and an assistance schedule",
         description="Train DDPG on a robot's walking environment. The learning curve (unassisted "
         "evaluations) goes to DIR/progress.csv and DIR/tensorboard, checkpoints to "
-        "DIR/checkpoint.pt, the final policy to DIR/policy.pt, the resolved configuration to "
-        "DIR/config.json. With --seeds, the seeds train together in one batch (one process, "
-        "their networks stacked; each seed's run as it would be alone) and seed S writes those "
-        "files to DIR/seed<S>/. Options left out take --config's values, else the defaults "
-        "shown.",
+        "DIR/checkpoint.pt and DIR/replay/, the final policy to DIR/policy.pt, the resolved "
+        "configuration to DIR/config.json. With --seeds, the seeds train together in one "
+        "batch (one process, their networks stacked; each seed's run as it would be alone) and "
+        "seed S writes those files to DIR/seed<S>/. Options left out take --config's values, "
+        "else the defaults shown.",
     )
     train.add_argument(
         "--config",
