@@ -46,9 +46,9 @@ def benchmark_trainer(config: TrainConfig, seeds: int = 1) -> dict[str, Any]:
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, got {seeds}")
     steps = config.steps
-    profile_every = {name: getattr(config, name) for name in ("eval_every", "checkpoint_every")}
+    given = {name: getattr(config, name) for name in ("eval_every", "checkpoint_every")}
     scale = min(1.0, steps / config.checkpoint_every)
-    every = {name: max(1, round(n * scale)) for name, n in profile_every.items()}
+    every = {name: max(1, round(n * scale)) for name, n in given.items()}
     config = replace(config, **every).resolved()
     learner = _learner(config, seeds)
     learner_seconds = _timed(learner.learn, steps // 2)
@@ -62,8 +62,8 @@ def benchmark_trainer(config: TrainConfig, seeds: int = 1) -> dict[str, Any]:
     learner_seconds += _timed(learner.learn, steps - steps // 2)
     held = {name: timings.calls[name] / seeds for name in ("iteration", "checkpoint")}
     weights = {
-        "evaluation": steps / profile_every["eval_every"] / held["iteration"],
-        "checkpoint": steps / profile_every["checkpoint_every"] / held["checkpoint"],
+        "evaluation": steps / given["eval_every"] / held["iteration"],
+        "checkpoint": steps / given["checkpoint_every"] / held["checkpoint"],
         "selection": steps / _DEFAULT_STEPS,
     }
     seconds = {**timings.seconds, "other": trainer_seconds - sum(timings.seconds.values())}
