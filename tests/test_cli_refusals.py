@@ -57,12 +57,19 @@ def test_the_python_api_refuses_the_same_values():
     assert make_schedule("curriculum", np.ones(2), reference_return=None).reference_return is None
 
 
-@pytest.mark.parametrize("seeds", [[], ["--seeds", "2"]])
-def test_a_robot_that_cannot_be_built_leaves_no_run_folder(seeds, tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["train", "--no-progress"],
+        ["train", "--seeds", "2", "--no-progress"],
+        ["experiment", "--seeds", "1"],
+    ],
+)
+def test_a_robot_that_cannot_be_built_leaves_no_run_folder(command, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("MIMO_ASSETS", str(tmp_path / "nowhere"))
     out = tmp_path / "run"
-    argv = ["train", "--robot", "mimo", *seeds, "--steps", "200", "--out", str(out)]
-    assert refused(capsys, [*argv, "--no-progress"])
+    argv = [*command, "--robot", "mimo", "--steps", "200", "--out", str(out)]
+    assert refused(capsys, argv)
     assert not out.exists()
 
 

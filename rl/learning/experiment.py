@@ -28,7 +28,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rl.learning.config import TrainConfig
-from rl.learning.evaluation import evaluate_seeds
+from rl.learning.evaluation import evaluate_seeds, make_evaluation_env
 from rl.learning.run_dir import RunDir
 from rl.learning.sb3_baseline import sb3_config, train_sb3_td3
 from rl.learning.seed_stats import bootstrap_median, describe, mann_whitney
@@ -195,6 +195,7 @@ def run_experiment(
     unknown = sorted(set(models) - set(known))
     if unknown:
         raise ValueError(f"unknown model(s) {', '.join(unknown)}; choose from {', '.join(known)}")
+    make_evaluation_env(base).close()  # a robot that cannot be built fails here, folders unmade
     out = Path(out)
     jobs = []
     for model in models:
