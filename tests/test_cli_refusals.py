@@ -78,3 +78,20 @@ def test_figures_of_a_file_that_is_not_a_run_make_no_folder(tmp_path, capsys):
     out = tmp_path / "figures"
     assert refused(capsys, ["figures", str(tmp_path / "config.json"), "--out", str(out)])
     assert not out.exists()
+
+
+def test_a_frame_rate_not_above_zero_is_refused_by_the_parser(tmp_path, capsys):
+    video = tmp_path / "walk.gif"
+    with pytest.raises(SystemExit) as exit_:
+        guidewalk.main(
+            ["view", "--controller", "infant-planar", "--video", str(video), "--fps", "0"]
+        )
+    assert exit_.value.code == 2
+    assert "--fps: expected a number above 0, got '0'" in capsys.readouterr().err
+    assert not video.exists()
+
+
+def test_a_demo_of_no_steps_makes_no_folder(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert refused(capsys, ["demo", "--out", str(out), "--steps", "0"])
+    assert not out.exists()

@@ -27,14 +27,10 @@ def run_demo(out: Path, steps: int = 100_000, seed: int = 0, progress: bool = Tr
     policy and of its best (best_policy.pt: DDPG can lose a gait it found), and its learning
     curve. The demo's own run folder is replaced on every call."""
     out = Path(out)
-    analysis = run_analysis(out)
+    config = TrainConfig(robot="compass", reward="or", parent="tuned", steps=steps, seed=seed)
+    analysis = run_analysis(out)  # after the configuration is known to be valid: no stray folder
     run = out / "p+or"
-    train(
-        TrainConfig(robot="compass", reward="or", parent="tuned", steps=steps, seed=seed),
-        run,
-        progress=progress,
-        overwrite=True,
-    )
+    train(config, run, progress=progress, overwrite=True)
     evaluation = evaluate_run(run, episodes=EPISODES, seed=seed)
     has_best = RunDir(run).policy_path(best=True).exists()  # absent if every evaluation fell
     best = evaluate_run(run, episodes=EPISODES, seed=seed, best=True) if has_best else None

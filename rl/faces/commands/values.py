@@ -9,7 +9,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["finite", "name_value", "numbers", "size"]
+__all__ = ["finite", "name_value", "numbers", "positive", "size"]
 
 
 def finite(text: str) -> float:
@@ -20,6 +20,14 @@ def finite(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive(text: str) -> float:
+    """A finite float above 0."""
+    value = finite(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"expected a number above 0, got {text!r}")
     return value
 
 

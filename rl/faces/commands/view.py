@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from rl.faces.commands.policy_source import add_controller, add_policy_source, policy_source
-from rl.faces.commands.values import finite, numbers, size
+from rl.faces.commands.values import finite, numbers, positive, size
 
 __all__ = ["register", "run"]
 
@@ -50,7 +50,7 @@ def register(
         help="write a PNG of --frames frames side by side, 1/--fps s apart from --start",
     )
     view.add_argument(
-        "--fps", type=finite, help="frames per second (default: 25 in a video, 10 in a filmstrip)"
+        "--fps", type=positive, help="frames per second (default: 25 in a video, 10 in a filmstrip)"
     )
     view.add_argument("--frames", type=int, default=8, help="filmstrip frames")
     view.add_argument("--start", type=finite, default=3.0, help="filmstrip start (s)")
