@@ -1,6 +1,7 @@
 """The benchmarks' mechanics (their figures are measured by `guidewalk bench env` and
 `guidewalk bench train`, not asserted here)."""
 
+import sys
 import tempfile
 
 import mujoco
@@ -62,3 +63,18 @@ def test_bench_learn_runs_both_learners_on_the_same_seeds():
         assert result[learner]["median_distance"] == pytest.approx(np.median(distances))
     with pytest.raises(ValueError, match="seeds"):
         benchmark_learning(config, seeds=0)
+
+
+def test_without_sbx_the_training_benchmark_says_so(monkeypatch):
+    monkeypatch.setitem(sys.modules, "sbx", None)  # an import of it raises ImportError
+    figures = benchmark_training("guidewalk/Compass-v0", (8, 8), steps=40)
+    assert figures["sbx"].startswith("not installed") and "sbx_steps_per_s" not in figures
+
+
+def test_sbx_is_timed_beside_both_when_installed():
+    pytest.importorskip("sbx")
+    figures = benchmark_training("guidewalk/Compass-v0", (8, 8), steps=40)
+    assert figures["sbx_steps_per_s"] > 0
+    assert figures["ratio_to_sbx"] == pytest.approx(
+        figures["steps_per_s"] / figures["sbx_steps_per_s"]
+    )

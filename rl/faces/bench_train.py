@@ -5,7 +5,9 @@ batch 256, one gradient step per environment step from the first step on, Gaussi
 one torch thread and denormal floats flushed to zero (guidewalk's DDPG sets that by default;
 both run under it, since it is process-wide, and SB3 gains from it too). At 400-300 the work is
 mostly matrix products, so the FLOP rate the updates reach is also given as a share of the
-machine's own matrix-product rate, measured in the same run at the same sizes.
+machine's own matrix-product rate, measured in the same run at the same sizes. Where sbx-rl
+(Stable-Baselines3 in JAX, jit-compiled: the `speed` extra) is installed, its DDPG is timed at
+the same settings too, the fastest off-the-shelf learner on a CPU; without it the figures say so.
 
 With seeds K > 1, a `DDPGBatch` of K learners (seeds 0..K-1, K environments stepped in turn)
 is timed too: its aggregate learner steps per second (K environment steps per batch step), its
@@ -18,6 +20,7 @@ are not resident, so a short run's peak does not show them).
 from __future__ import annotations
 
 import itertools
+import os
 import resource
 import time
 from collections.abc import Callable
@@ -59,14 +62,17 @@ def benchmark_training(
         learn_batch(steps // ROUNDS // 4)  # warm up, so that the peak below is the batch's
         batch = {"buffer_bytes": buffer_bytes, "peak_rss_mib": _peak_rss_mib()}
         learners.append(learn_batch)
-    learners += [_ours(env_id, hidden), _sb3(env_id, hidden)]
+    sbx = _sbx(env_id, hidden)
+    learners += [_ours(env_id, hidden), _sb3(env_id, hidden), *([sbx] if sbx else [])]
     seconds = [0.0] * len(learners)
     for _ in range(ROUNDS):
         for i, learn in enumerate(learners):
             start = time.perf_counter()
             learn(steps // ROUNDS)
             seconds[i] += time.perf_counter() - start
-    *batched, ours, sb3 = ((steps // ROUNDS) * ROUNDS / t for t in seconds)
+    rates = [(steps // ROUNDS) * ROUNDS / t for t in seconds]
+    sbx_rate = rates.pop() if sbx else None
+    *batched, ours, sb3 = rates
     env = gym.make(env_id)
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
     env.close()
@@ -89,6 +95,11 @@ def benchmark_training(
         "steps_per_s": ours,
         "sb3_steps_per_s": sb3,
         "ratio": ours / sb3,
+        **(
+            {"sbx_steps_per_s": sbx_rate, "ratio_to_sbx": ours / sbx_rate}
+            if sbx_rate
+            else {"sbx": "not installed (pip install sbx-rl, or the speed extra)"}
+        ),
         "update_gflop": flops / 1e9,
         "matmul_gflops": rate / 1e9,
         "flop_share": ours * flops / rate,
@@ -155,6 +166,38 @@ def _sb3(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
     )
     model.set_logger(Logger(folder=None, output_formats=[]))  # else each learn makes /tmp/SB3-*
     model.learn(BATCH)
+    return lambda steps: model.learn(steps, reset_num_timesteps=False)
+
+
+def _sbx(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object] | None:
+    """sbx's jit-compiled DDPG at `_sb3`'s settings, past its first batch and its compilation;
+    None without sbx-rl. JAX is held to one thread, as torch is, if it is not running yet."""
+    os.environ.setdefault(
+        "XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+    )
+    try:
+        from sbx import DDPG as SBXDDPG
+    except ImportError:
+        return None
+    from stable_baselines3.common.logger import Logger
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    env = gym.make(env_id)
+    act_dim = env.action_space.shape[0]
+    model = SBXDDPG(
+        "MlpPolicy",
+        env,
+        learning_starts=BATCH,
+        batch_size=BATCH,
+        train_freq=1,
+        gradient_steps=1,
+        action_noise=NormalActionNoise(np.zeros(act_dim), SIGMA * np.ones(act_dim)),
+        policy_kwargs={"net_arch": list(hidden)},
+        seed=0,
+        verbose=0,
+    )
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    model.learn(2 * BATCH)  # the first updates compile the jitted steps
     return lambda steps: model.learn(steps, reset_num_timesteps=False)
 
 
