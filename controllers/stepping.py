@@ -316,6 +316,21 @@ class SteppingController:
         self.time = 0.0
         self._lift = np.zeros(3)
 
+    def state_dict(self) -> dict[str, Any]:
+        """The state machine as plain data (a walk's stance, phase, time in it and where the
+        swing foot lifted), which `load_state_dict` restores: a walk resumed mid-step goes on
+        as it would have."""
+        return {
+            "stance": self.stance,
+            "state": self.state,
+            "time": self.time,
+            "lift": self._lift.tolist(),
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.stance, self.state = int(state["stance"]), str(state["state"])
+        self.time, self._lift = float(state["time"]), np.array(state["lift"], dtype=float)
+
     # One control step ---------------------------------------------------------------------
     def targets(
         self, data: mujoco.MjData, contacts: tuple[bool, bool], dt: float

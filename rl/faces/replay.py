@@ -193,12 +193,12 @@ def run_replay(
 def controller_replay(robot: str, seed: int = 0) -> Replay:
     """A walk of `robot`'s stepping controller with its tuned gains, unassisted, from the start
     that `guidewalk baseline ROBOT --seed SEED` takes first."""
-    from rl.learning.baselines import stepping_env, stepping_policy
+    from rl.learning.baselines import SteppingPolicy, stepping_env
     from rl.learning.config import env_description
 
     env = stepping_env(robot)
     try:
-        policy = stepping_policy(env)
+        policy = SteppingPolicy(env)
         description = env_description(env) or get_robot(robot).description()
         return record_rollout(env, policy, description, seed)
     finally:

@@ -18,19 +18,19 @@ from controllers.parent import body_properties
 from controllers.stepping import SteppingController, SteppingGains, load_gains
 from controllers.virtual_gravity import VirtualGravityController, walk_distance_10s
 from rl.learning.config import TrainConfig, env_description
-from rl.learning.evaluation import Policy, evaluate_policy, make_evaluation_env, summarise
+from rl.learning.evaluation import evaluate_policy, make_evaluation_env, summarise
 from rl.profiles import profile
 from robots.registry import get_robot
 from toolbox.compass import CompassWalker
 
 __all__ = [
     "ENV_ID",
+    "SteppingPolicy",
     "compass_baseline",
     "legged_baseline",
     "mujoco_walk",
     "normalised_action",
     "stepping_env",
-    "stepping_policy",
     "stepping_rollouts",
 ]
 
@@ -98,25 +98,26 @@ def compass_baseline(virtual_slope: float = 0.07) -> dict[str, dict[str, float |
     }
 
 
-def stepping_policy(env: gym.Env, gains: SteppingGains | None = None) -> Policy:
+class SteppingPolicy:
     """The stepping controller (`controllers.stepping`) of `env`'s robot as a policy of `env`
     (a legged environment in the position action mode): observation -> action, reading the
     state from the environment's MuJoCo data and restarting its state machine at each
     episode's first step. `gains` default to the robot's tuned ones."""
-    base = env.unwrapped
-    gains = gains if gains is not None else load_gains(base.robot)
-    body = body_properties(base.robot, env_description(env))
-    controller = SteppingController(
-        base.model, get_robot(base.robot).foot_sites, gains, body.com_height, body.gravity
-    )
 
-    def policy(_: np.ndarray) -> np.ndarray:
+    def __init__(self, env: gym.Env, gains: SteppingGains | None = None) -> None:
+        self.env = base = env.unwrapped
+        gains = gains if gains is not None else load_gains(base.robot)
+        body = body_properties(base.robot, env_description(env))
+        self.controller = SteppingController(
+            base.model, get_robot(base.robot).foot_sites, gains, body.com_height, body.gravity
+        )
+
+    def __call__(self, _: np.ndarray) -> np.ndarray:
+        base, controller = self.env, self.controller
         if base._steps == 0:
             controller.reset(base.gait.stance)
         targets = controller.targets(base.data, base.gait.contacts, base.dt)
         return base.position_action(targets)
-
-    return policy
 
 
 def stepping_env(robot: str) -> gym.Env:
@@ -137,7 +138,7 @@ def stepping_rollouts(
     starts, pushed with `push` N s (with `alternate`, the second half only, from other
     starts; a single start is not pushed)."""
     base = env.unwrapped
-    policy = stepping_policy(env, gains)
+    policy = SteppingPolicy(env, gains)
     if alternate and push > 0.0 and episodes > 1:
         calm = evaluate_policy(env, policy, (episodes + 1) // 2, seed)
         pushed = evaluate_policy(env, policy, episodes // 2, seed + episodes, push)
