@@ -11,6 +11,7 @@ from rl.learning.ddpg import DDPGConfig
 from rl.learning.evaluation import evaluate_run
 from rl.learning.experiment import (
     MODELS,
+    PAPER_MODELS,
     TABLE_METRICS,
     ExperimentJobsError,
     ExperimentResumeError,
@@ -161,4 +162,4 @@ def test_bad_experiment_arguments(tmp_path):
         run_experiment(BASE, 0, tmp_path)
     with pytest.raises(ValueError, match="backend"):
         run_experiment(BASE, 1, tmp_path, models=("or",), backend="slurm")
-    assert set(MODELS) == {"p+or", "or", "p+for", "for"}
+    assert set(MODELS) == {*PAPER_MODELS, "g+or"} and PAPER_MODELS == ("p+or", "or", "p+for", "for")

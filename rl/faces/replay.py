@@ -177,7 +177,7 @@ def run_replay(
     agent, config = RunDir(run_dir).load_policy(best=best)
     env = make_evaluation_env(config)
     if assistance is not None:
-        if config.parent == "none":
+        if config.parent != "tuned":  # the stepping guide helps through actions, not forces
             env.close()
             raise ValueError(f"{run_dir} was trained without a parent system to assist with")
         parent = parent_system(config, env)

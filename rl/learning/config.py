@@ -19,16 +19,20 @@ import gymnasium as gym
 import rl  # noqa: F401  (registers the environments)
 from controllers.assistance import Assistance
 from controllers.parent import check_deadband, parent_axes
+from controllers.stepping import GAINS_FOLDER
 from rl.envs.reward_terms import check_weights
 from rl.learning.ddpg import DDPGConfig
 from rl.profiles import RobotProfile, profile
 from robots.compass import CompassParams, compass_description
 from robots.description import RobotDescription
 from toolbox.arguments import check_numbers, numeric_parameters
+from toolbox.errors import GuidewalkError
 
 __all__ = [
+    "PARENTS",
     "PRESET_TERMS",
     "REWARDS",
+    "GuideError",
     "TrainConfig",
     "default_learner",
     "env_description",
@@ -51,6 +55,10 @@ PRESET_TERMS = frozenset({"progress", *(term for weights in REWARDS.values() for
 of `rl.envs.reward_terms` is a gait term, added by the profile or the run."""
 
 
+PARENTS = ("tuned", "none", "stepping")
+"""The parent's kinds of help (`TrainConfig.parent`)."""
+
+
 def reward_weights(
     name: str, distance: str = "final", extra: Mapping[str, float] | None = None
 ) -> dict[str, float]:
@@ -68,6 +76,10 @@ def reward_weights(
     for term, weight in check_weights(extra or {}).items():
         weights[term] = weights.get(term, 0.0) + weight
     return weights
+
+
+class GuideError(GuidewalkError):
+    """A run guided by the stepping controller (parent "stepping") that it cannot drive."""
 
 
 def default_learner(robot: str, td3: bool = False, **overrides: Any) -> DDPGConfig:
@@ -98,7 +110,9 @@ class TrainConfig:
     automaton: str = "harnack"
     """Automaton variant of the orthant reward."""
     parent: str = "tuned"
-    """"tuned": the parent system with CasADi-tuned gains; "none": no help."""
+    """"tuned": the parent system with CasADi-tuned gains; "none": no help; "stepping": the
+    stepping controller guides, its share of the executed action withdrawn by the schedule
+    (`rl.learning.guide`)."""
     schedule: str | None = None
     """How the help is withdrawn: "curriculum", "linear", "exponential" or "constant"; None
     takes the profile's."""
@@ -112,13 +126,14 @@ class TrainConfig:
     as fast as the learner allows."""
     refill: int | None = None
     """When the help first reaches x = 0, empty the replay buffer and pause the updates until
-    it holds `refill` unassisted transitions; 0 keeps the buffer, None takes the profile's."""
+    it holds `refill` unassisted transitions (a run the stepping guide helps: only if given); 0
+    keeps the buffer, None takes the profile's."""
     mirror: bool | None = None
     """Add every transition's left-right mirror image to the replay buffer (`rl.envs.mirror`);
     None takes the profile's."""
     x0: tuple[float, float] | None = None
-    """Initial assistance (balance, propulsion), as multiples of the tuned gains; None takes
-    the profile's."""
+    """Initial assistance (balance, propulsion), as multiples of the tuned gains (the stepping
+    guide's share is |x| / |x0|, 1 at the start); None takes the profile's."""
     steps: int = 100_000
     """Environment steps of training."""
     seed: int = 0
@@ -179,8 +194,8 @@ class TrainConfig:
     config.json refuses a file that has changed since."""
 
     def __post_init__(self) -> None:
-        if self.parent not in ("tuned", "none"):
-            raise ValueError(f'parent must be "tuned" or "none", got {self.parent!r}')
+        if self.parent not in PARENTS:
+            raise ValueError(f"parent must be one of {', '.join(PARENTS)}, got {self.parent!r}")
         for name in (
             "steps",
             "eval_every",
@@ -202,6 +217,8 @@ class TrainConfig:
         p = self.profile()
         if self.deadband:
             check_deadband(self.deadband, parent_axes(self.robot))
+        if self.parent == "stepping":
+            _check_guide(p, self.environment_arguments())
         if self.ddpg is None:
             object.__setattr__(self, "ddpg", default_learner(self.robot))
         if self.env_kwargs or self.mirror or self.ddpg.mirror_loss:
@@ -252,7 +269,7 @@ class TrainConfig:
                 if self.withdraw_steps is None
                 else self.withdraw_steps
             ),
-            refill=p.refill if self.refill is None else self.refill,
+            refill=self._refill(p),
             mirror=p.mirror if self.mirror is None else self.mirror,
             warmup_steps=(
                 round(p.warmup * self.steps) if self.warmup_steps is None else self.warmup_steps
@@ -266,6 +283,14 @@ class TrainConfig:
             # a fine-tuned run's buffer starts with its policy's behaviour, not random actions
             ddpg=replace(self.ddpg, warmup="policy") if self.init else self.ddpg,
         )
+
+    def _refill(self, p: RobotProfile) -> int:
+        """`refill`, else the profile's for the pelvis parent and 0 for the stepping guide."""
+        if self.refill is not None:
+            return self.refill
+        # The guided transitions' next states are the robot's own physics under the action
+        # stored, true of the unguided robot too, unlike the pelvis forces': the buffer stays.
+        return 0 if self.parent == "stepping" else p.refill
 
     def environment_arguments(self) -> dict[str, Any]:
         """The environment's keyword arguments: the profile's under `env_kwargs`, or
@@ -321,6 +346,23 @@ def _check_environment(p: RobotProfile, kwargs: Mapping[str, Any], mirrored: boo
         raise ValueError(
             f"{p.robot}'s environment has no left-right mirror maps, which mirrored "
             f"transitions and the mirror loss need"
+        )
+
+
+def _check_guide(p: RobotProfile, kwargs: Mapping[str, Any]) -> None:
+    """GuideError where the stepping controller cannot guide: a robot without tuned stepping
+    gains, or an environment not in the position action mode, whose servos it drives."""
+    tuned = sorted(path.stem for path in GAINS_FOLDER.glob("*.json"))
+    if p.robot not in tuned:
+        raise GuideError(
+            f'parent "stepping" needs the stepping controller\'s gains, which {p.robot} has '
+            f"not (robots with them: {', '.join(tuned)})"
+        )
+    mode = kwargs.get("action_mode", "torque")
+    if mode != "position":
+        raise GuideError(
+            f'parent "stepping" drives position servos; this {p.robot} environment\'s action '
+            f"mode is {mode!r} (--env action_mode=position)"
         )
 
 

@@ -9,7 +9,8 @@ median, interquartile range and bootstrap 95 % interval over seeds, with Mann-Wh
 p+or against the others; the figure is the median learning curves with bootstrap bands (the
 paper's Fig. 5). `sb3` adds what a user would pick instead as a fifth row: Stable-Baselines3's
 TD3 on Model_or's environment and reward, without a parent (`rl.learning.sb3_baseline`), one
-process or task per seed.
+process or task per seed. `g+or` adds the stepping guide (`rl.learning.guide`): the stepping
+controller's actions blended into the learner's and withdrawn as the pelvis forces are.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from toolbox.plots import point_markers
 __all__ = [
     "BASELINES",
     "MODELS",
+    "PAPER_MODELS",
     "ExperimentJobsError",
     "ExperimentResumeError",
     "LearningCurve",
@@ -53,8 +55,13 @@ MODELS: dict[str, dict[str, str]] = {
     "or": {"parent": "none", "reward": "or"},
     "p+for": {"parent": "tuned", "reward": "for"},
     "for": {"parent": "none", "reward": "for"},
+    "g+or": {"parent": "stepping", "reward": "or"},
 }
-"""The paper's models: Model_p+or is the guide model, the other three its controls."""
+"""The paper's models: Model_p+or is the guide model, the other three its controls; g+or is
+guided by the stepping controller's actions instead of the pelvis forces (`rl.learning.guide`;
+the robots with stepping gains only)."""
+PAPER_MODELS = ("p+or", "or", "p+for", "for")
+"""The models an experiment runs unless told which: the paper's four."""
 BASELINES: dict[str, dict[str, str]] = {"sb3": {"parent": "none", "reward": "or"}}
 """Models of other learners, run on the same environment, reward, budget and evaluation."""
 
@@ -148,7 +155,7 @@ def run_experiment(
     base: TrainConfig,
     seeds: int,
     out: str | Path,
-    models: Sequence[str] = tuple(MODELS),
+    models: Sequence[str] = PAPER_MODELS,
     backend: str = "local",
     workers: int | None = None,
     address: str | None = None,

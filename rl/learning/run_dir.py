@@ -8,7 +8,8 @@ A run folder holds
 | `provenance.json`    | per training session (start, resumes): step, code commit, library        |
 |                      | versions, CPU (`rl.learning.provenance`); a fine-tuned run's first one   |
 |                      | the policy it started from (`rl.learning.fine_tuning`)                   |
-| `progress.csv`       | one row per iteration: the unassisted evaluation, assistance, returns   |
+| `progress.csv`       | one row per iteration: the unassisted evaluation, assistance (and the   |
+|                      | stepping guide's share, `rl.learning.guide`), returns                    |
 | `schedule_log.json`  | the assistance schedule's decisions                                      |
 | `checkpoint.pt`      | everything a resume needs but the replay buffer's transitions, as      |
 |                      | tensors and plain data (`torch.save`, read with `weights_only=True`:   |
@@ -66,6 +67,7 @@ PROGRESS_FIELDS = (
     "eval_band_failed",
     "assistance",
     "x",
+    "guide_share",
     "train_return",
     "episodes",
     "steps_per_s",

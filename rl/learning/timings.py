@@ -10,7 +10,8 @@ each second goes to the innermost part that holds it.
 | ------------ | -------------------------------------------------------------------------- |
 | `update`     | the learner's side of a step: acting, storing the transition (and its      |
 |              | mirror image), the gradient steps                                          |
-| `env`        | `env.step` (the parent's forces and the reward inside it) and the resets   |
+| `env`        | `env.step` (the parent's forces and the reward inside it), the stepping    |
+|              | guide's controller (`rl.learning.guide`) and the resets                    |
 | `evaluation` | the unassisted evaluation after each iteration and the curriculum's trials |
 | `iteration`  | the rest of an iteration's end: schedule, progress row, TensorBoard, the   |
 |              | best policy's file, the candidates' copies                                 |

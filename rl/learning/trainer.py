@@ -47,6 +47,7 @@ from rl.learning.evaluation import (
     summarise,
 )
 from rl.learning.fine_tuning import InitMismatchError, find_init, start_from
+from rl.learning.guide import SteppingGuide, guide_share
 from rl.learning.provenance import MixedRunWarning
 from rl.learning.replay_log import ReplayLog
 from rl.learning.run_dir import CheckpointError, RunDir
@@ -88,6 +89,8 @@ class Trainer:
         self.mass = body_properties(c.robot, env_description(self.eval_env)).mass
         self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
         self.env = make_env(c, self.parent)
+        self.guide = SteppingGuide(self.env) if c.parent == "stepping" else None
+        """The stepping controller guiding the training environment's actions, if it does."""
         maps = self.env.unwrapped.mirror() if c.mirror or c.ddpg.mirror_loss else None
         spaces = (self.env.observation_space, self.env.action_space)
         self.agent = DDPG(spaces, c.ddpg, c.seed, mirror=maps)
@@ -121,7 +124,7 @@ class Trainer:
     def _make_schedule(self) -> Schedule:
         """The configured schedule from x0; with no parent, a constant zero."""
         c = self.config
-        if self.parent is None:
+        if c.parent == "none":
             return make_schedule("constant", np.zeros(2))
         params = dict(c.schedule_params)
         if c.schedule == "linear":
@@ -146,6 +149,8 @@ class Trainer:
     def _apply(self, x: np.ndarray) -> None:
         if self.parent is not None:
             self.parent.strength = x
+        if self.guide is not None:
+            self.guide.share = guide_share(x, self.config.x0)
 
     # -- training ----------------------------------------------------------------------------
 
@@ -156,7 +161,9 @@ class Trainer:
     def _record(self, action: np.ndarray) -> bool:
         """Step the environment with `action` and store the transition (and its mirror image);
         returns whether the agent may update now, which it may not while refilling."""
-        with self.timings.part("env"):
+        with self.timings.part("env"):  # the guide's controller counts as the environment's
+            if self.guide is not None:  # the executed, guided action is the one stored
+                action = self.guide.blend(self.obs, action)
             next_obs, reward, terminated, truncated, _ = self.env.step(action)
         with self.timings.part("update"):
             if self.mirror is not None:  # the same step with the legs' roles exchanged
@@ -195,9 +202,10 @@ class Trainer:
                 self.schedule.update(self.step, evaluate=self._trial, average_return=train_return)
             )
         x = self.schedule.x
-        if c.refill and self.parent is not None and not x.any() and not self.buffer_emptied:
+        if c.refill and c.parent != "none" and not x.any() and not self.buffer_emptied:
             # The helped transitions' next states carry the parent's forces: an off-policy
-            # critic replaying them goes on predicting help that is gone.
+            # critic replaying them goes on predicting help that is gone (the guide's keep
+            # the buffer unless asked: `TrainConfig._refill`).
             self.agent.buffer.clear()
             self.buffer_emptied = True
         row = {
@@ -210,6 +218,8 @@ class Trainer:
             "steps_per_s": steps_per_s,
             "wall_time": self.wall_time,
         }
+        if self.guide is not None:
+            row["guide_share"] = self.guide.share
         rank = selection_rank(evaluation)
         if rank > self.best:
             self.best = rank
@@ -258,9 +268,17 @@ class Trainer:
             env.set_assistance(helper)
         else:
             env.set_assistance(None)
+        guide = None
+        if assistance is not None and self.guide is not None:  # a curriculum's trial
+            guide = SteppingGuide(self.eval_env, guide_share(assistance, c.x0))
+
+        def policy(obs: np.ndarray) -> np.ndarray:
+            action = agent.predict(obs)[0]
+            return action if guide is None else guide.blend(obs, action)
+
         rollouts: list[Rollout] = evaluate_policy(
             self.eval_env,
-            lambda obs: agent.predict(obs)[0],
+            policy,
             episodes or c.eval_episodes,
             seed=c.seed + 10_000 if seed is None else seed,
         )
@@ -294,6 +312,7 @@ class Trainer:
                 "replay": replay,
                 "schedule": self.schedule.state_dict(),
                 "env": self.env.unwrapped.episode_state(),
+                "guide": None if self.guide is None else self.guide.state_dict(),
                 "obs": torch.from_numpy(np.asarray(self.obs).copy()),
                 "counters": {
                     "step": self.step,
@@ -331,6 +350,8 @@ class Trainer:
             trainer.schedule.load_state_dict(state["schedule"])
             trainer._apply(trainer.schedule.x)
             trainer.env.unwrapped.restore_episode_state(state["env"])
+            if trainer.guide is not None:
+                trainer.guide.load_state_dict(state["guide"])
         except (KeyError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"{where} does not fit this configuration: {exc}") from exc
         trainer.obs = state["obs"].numpy()

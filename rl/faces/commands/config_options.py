@@ -147,7 +147,7 @@ _TRAINER = (
     ConfigOption("--robot", "robot"),
     ConfigOption("--reward", "reward"),
     ConfigOption("--automaton", "automaton"),
-    ConfigOption("--parent", "parent", choices=("tuned", "none")),
+    ConfigOption("--parent", "parent", choices=("tuned", "none", "stepping")),
     ConfigOption(
         "--schedule-param",
         "schedule_params",
