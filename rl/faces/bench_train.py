@@ -145,13 +145,35 @@ def _sb3(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
     learn(steps) that continues its run."""
     try:
         from stable_baselines3 import DDPG as SB3DDPG
-        from stable_baselines3.common.logger import Logger
-        from stable_baselines3.common.noise import NormalActionNoise
     except ImportError:
         raise ValueError("the training benchmark needs stable-baselines3 (the dev extra)") from None
+    return _sb3_api(SB3DDPG, env_id, hidden, warmup=BATCH)
+
+
+def _sbx(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object] | None:
+    """sbx's jit-compiled DDPG at the same settings, past its first batch and its compilation;
+    None without sbx-rl. JAX is held to one thread, as torch is, if it is not running yet."""
+    os.environ.setdefault(
+        "XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+    )
+    try:
+        from sbx import DDPG as SBXDDPG
+    except ImportError:
+        return None
+    return _sb3_api(SBXDDPG, env_id, hidden, warmup=2 * BATCH)  # the first updates compile
+
+
+def _sb3_api(
+    algorithm: type, env_id: str, hidden: tuple[int, ...], warmup: int
+) -> Callable[[int], object]:
+    """A DDPG of Stable-Baselines3's API (SB3's or sbx's) at guidewalk's settings, after
+    `warmup` steps; returns a learn(steps) that continues its run."""
+    from stable_baselines3.common.logger import Logger
+    from stable_baselines3.common.noise import NormalActionNoise
+
     env = gym.make(env_id)
     act_dim = env.action_space.shape[0]
-    model = SB3DDPG(
+    model = algorithm(
         "MlpPolicy",
         env,
         learning_starts=BATCH,
@@ -165,39 +187,7 @@ def _sb3(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object]:
         verbose=0,
     )
     model.set_logger(Logger(folder=None, output_formats=[]))  # else each learn makes /tmp/SB3-*
-    model.learn(BATCH)
-    return lambda steps: model.learn(steps, reset_num_timesteps=False)
-
-
-def _sbx(env_id: str, hidden: tuple[int, ...]) -> Callable[[int], object] | None:
-    """sbx's jit-compiled DDPG at `_sb3`'s settings, past its first batch and its compilation;
-    None without sbx-rl. JAX is held to one thread, as torch is, if it is not running yet."""
-    os.environ.setdefault(
-        "XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
-    )
-    try:
-        from sbx import DDPG as SBXDDPG
-    except ImportError:
-        return None
-    from stable_baselines3.common.logger import Logger
-    from stable_baselines3.common.noise import NormalActionNoise
-
-    env = gym.make(env_id)
-    act_dim = env.action_space.shape[0]
-    model = SBXDDPG(
-        "MlpPolicy",
-        env,
-        learning_starts=BATCH,
-        batch_size=BATCH,
-        train_freq=1,
-        gradient_steps=1,
-        action_noise=NormalActionNoise(np.zeros(act_dim), SIGMA * np.ones(act_dim)),
-        policy_kwargs={"net_arch": list(hidden)},
-        seed=0,
-        verbose=0,
-    )
-    model.set_logger(Logger(folder=None, output_formats=[]))
-    model.learn(2 * BATCH)  # the first updates compile the jitted steps
+    model.learn(warmup)
     return lambda steps: model.learn(steps, reset_num_timesteps=False)
 
 
