@@ -178,6 +178,26 @@ def test_baseline_reports_the_stepping_walk_and_the_pushed_one(capsys):
     assert "stepping controller on infant-planar" in table and "swing/leg" in table
 
 
+def test_action_noise_is_reproducible_and_a_learners_exploration_topples_the_3d_walk(envs):
+    env = envs["infant"]
+    calm = stepping_rollouts(env, episodes=2)
+    noisy = [stepping_rollouts(env, episodes=2, action_noise=0.05) for _ in range(2)]
+    distances = [[e["distance"] for e in walk["per_episode"]] for walk in noisy]
+    assert distances[0] == distances[1]  # the noise is seeded by the starts' seed
+    # the 3D profile's exploration noise, 0.05: the tuned walk falls from both starts
+    assert calm["falls"] == 0 and noisy[0]["falls"] == 2
+    assert noisy[0]["distance"] < calm["distance"] - 4.0
+
+
+def test_tune_stepping_records_its_action_noise(tmp_path, capsys):
+    args = ["tune-stepping", "--robot", "infant-planar", "--generations", "1", "--popsize", "2"]
+    args += ["--episodes", "1", "--evaluate", "1", "--folder", str(tmp_path)]
+    assert guidewalk.main([*args, "--action-noise", "0.02", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert "--push 2 --evaluate 1 --action-noise 0.02 --folder" in result["command"]
+    assert guidewalk.main([*args, "--action-noise", "-1"]) == 2
+
+
 @pytest.mark.parametrize("robot", sorted(p.stem for p in GAINS_FOLDER.glob("*.json")))
 def test_the_tuned_controller_walks(robot, mimo_assets, monkeypatch):
     monkeypatch.setenv("MIMO_ASSETS", str(mimo_assets))

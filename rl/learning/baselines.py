@@ -18,7 +18,7 @@ from controllers.parent import body_properties
 from controllers.stepping import SteppingController, SteppingGains, load_gains
 from controllers.virtual_gravity import VirtualGravityController, walk_distance_10s
 from rl.learning.config import TrainConfig, env_description
-from rl.learning.evaluation import evaluate_policy, make_evaluation_env, summarise
+from rl.learning.evaluation import Policy, evaluate_policy, make_evaluation_env, summarise
 from rl.profiles import profile
 from robots.registry import get_robot
 from toolbox.compass import CompassWalker
@@ -133,12 +133,16 @@ def stepping_rollouts(
     seed: int = 0,
     push: float = 0.0,
     alternate: bool = False,
+    action_noise: float = 0.0,
 ) -> dict[str, Any]:
     """`summarise` of the stepping controller's walks in `env` (`stepping_env`) from `episodes`
     starts, pushed with `push` N s (with `alternate`, the second half only, from other
-    starts; a single start is not pushed)."""
+    starts; a single start is not pushed), with Gaussian noise of `action_noise` on each
+    action (clipped to the action space), as a learner's exploration would add it."""
     base = env.unwrapped
     policy = SteppingPolicy(env, gains)
+    if action_noise > 0.0:
+        policy = _noisy(policy, env.action_space, action_noise, seed)
     if alternate and push > 0.0 and episodes > 1:
         calm = evaluate_policy(env, policy, (episodes + 1) // 2, seed)
         pushed = evaluate_policy(env, policy, episodes // 2, seed + episodes, push)
@@ -150,12 +154,24 @@ def stepping_rollouts(
     return summarise(rollouts, mass, band, base.episode_duration)
 
 
+def _noisy(policy: Policy, space: gym.spaces.Box, sigma: float, seed: int) -> Policy:
+    """`policy` with Gaussian noise of `sigma` on its actions, clipped to `space`."""
+    rng = np.random.default_rng(seed + 30_000)
+
+    def noisy(obs: np.ndarray) -> np.ndarray:
+        action = policy(obs) + sigma * rng.standard_normal(space.shape)
+        return np.clip(action, space.low, space.high).astype(np.float32)
+
+    return noisy
+
+
 def legged_baseline(
-    robot: str, episodes: int = 20, push: float = 2.0, seed: int = 0
+    robot: str, episodes: int = 20, push: float = 2.0, seed: int = 0, action_noise: float = 0.0
 ) -> dict[str, Any]:
     """The stepping controller with `robot`'s tuned gains from `episodes` perturbed starts,
-    unpushed and pushed with `push` N s (`evaluate_policy`'s pushes), for `guidewalk baseline
-    ROBOT --json`: each a `summarise` result with the band's verdict."""
+    unpushed and pushed with `push` N s (`evaluate_policy`'s pushes), with `action_noise`
+    (`stepping_rollouts`), for `guidewalk baseline ROBOT --json`: each a `summarise` result
+    with the band's verdict."""
     env = stepping_env(robot)
     try:
         gains = load_gains(robot)
@@ -163,10 +179,13 @@ def legged_baseline(
             "robot": robot,
             "controller": "stepping",
             "gains": asdict(gains),
-            "walk": stepping_rollouts(env, gains, episodes, seed),
+            "action_noise": action_noise,
+            "walk": stepping_rollouts(env, gains, episodes, seed, action_noise=action_noise),
         }
         if push > 0.0:
-            result["pushed"] = stepping_rollouts(env, gains, episodes, seed, push)
+            result["pushed"] = stepping_rollouts(
+                env, gains, episodes, seed, push, action_noise=action_noise
+            )
             result["push"] = push
     finally:
         env.close()

@@ -172,12 +172,18 @@ def searched(robot: str, names: Sequence[str] | None = None) -> tuple[str, ...]:
 
 
 def gains_cost(
-    env: Any, gains: SteppingGains, episodes: int, seed: int = 0, push: float = PUSH
+    env: Any,
+    gains: SteppingGains,
+    episodes: int,
+    seed: int = 0,
+    push: float = PUSH,
+    action_noise: float = 0.0,
 ) -> float:
     """`band_cost` of `gains` walked in `env` (`stepping_env`) from `episodes` starts, every
-    other one pushed with `push` N s: what the search minimises."""
+    other one pushed with `push` N s, with `action_noise` on the actions: what the search
+    minimises."""
     base = env.unwrapped
-    summary = stepping_rollouts(env, gains, episodes, seed, push, alternate=True)
+    summary = stepping_rollouts(env, gains, episodes, seed, push, True, action_noise)
     return band_cost(summary, profile(base.robot).gait_band, base.episode_duration)
 
 
@@ -191,11 +197,14 @@ def tune_stepping(
     seed: int = 0,
     names: Sequence[str] | None = None,
     push: float = PUSH,
+    action_noise: float = 0.0,
     progress: Callable[[int, float], None] | None = None,
 ) -> TuneResult:
     """CMA-ES (module docstring) from `start` (default `SteppingGains()`) over the gains of
     `searched(robot, names)`: `generations` of `popsize` candidates, each judged from
-    `episodes` starts, every other one pushed with `push` N s (0: none).
+    `episodes` starts, every other one pushed with `push` N s (0: none), with Gaussian noise of
+    `action_noise` on every action (a learner's exploration, which the walk must survive to
+    guide one).
     `progress(generation, best cost)` after each generation."""
     import cma
 
@@ -216,7 +225,7 @@ def tune_stepping(
     env = stepping_env(robot)
 
     def cost_of(gains: SteppingGains) -> float:
-        return gains_cost(env, gains, episodes, seed, push)
+        return gains_cost(env, gains, episodes, seed, push, action_noise)
 
     began = time.monotonic()
     options = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed + 1, "verbose": -9}
@@ -284,6 +293,7 @@ def tune_and_keep(
                 search.get("episodes", 4),
                 search.get("seed", 0),
                 search.get("push", PUSH),
+                search.get("action_noise", 0.0),
             )
         check = stepping_rollouts(env, result.gains, CHECK_EPISODES)
         walk = stepping_rollouts(env, result.gains, evaluate)

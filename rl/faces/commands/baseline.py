@@ -72,6 +72,14 @@ def _stepping(robot: str) -> Callable[..., argparse.ArgumentParser]:
             help="impulse (N s) of the pushed starts, at a random time in [2, 8] s, forward "
             "and backward in turn; 0 leaves them out",
         )
+        parser.add_argument(
+            "--action-noise",
+            type=finite,
+            default=0.0,
+            metavar="SIGMA",
+            help="Gaussian noise on every action, clipped to the action space: how much of a "
+            "learner's exploration the walk survives",
+        )
         parser.set_defaults(run=_run_stepping, render=_render_stepping, robot=robot)
         return parser
 
@@ -85,7 +93,11 @@ def _run_stepping(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(f"--episodes must be at least 1, got {args.episodes}")
     if args.push < 0.0:
         raise ValueError(f"--push must be an impulse >= 0 (N s), got {args.push}")
-    return legged_baseline(args.robot, episodes=args.episodes, push=args.push, seed=args.seed)
+    if args.action_noise < 0.0:
+        raise ValueError(f"--action-noise must be >= 0, got {args.action_noise}")
+    return legged_baseline(
+        args.robot, args.episodes, args.push, args.seed, action_noise=args.action_noise
+    )
 
 
 def _render_stepping(result: dict[str, Any]) -> str:

@@ -48,6 +48,12 @@ def register(
         help="impulse (N s) of every other start's push; 0 tunes unpushed (a first stage)",
     )
     tune.add_argument(
+        "--action-noise",
+        type=finite,
+        default=0.0,
+        help="Gaussian noise (in the action space's units) on every action of the rollouts",
+    )
+    tune.add_argument(
         "--from-defaults",
         action="store_true",
         help="start from SteppingGains' defaults instead of the kept gains",
@@ -87,6 +93,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(f"--sigma must be positive, got {args.sigma}")
     if args.push < 0.0:
         raise ValueError(f"--push must be an impulse >= 0 (N s), got {args.push}")
+    if args.action_noise < 0.0:
+        raise ValueError(f"--action-noise must be >= 0, got {args.action_noise}")
     command = _command(args)
     with tqdm(total=args.generations, unit="gen", file=sys.stderr, dynamic_ncols=True) as bar:
 
@@ -107,6 +115,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             sigma=args.sigma,
             seed=args.seed,
             push=args.push,
+            action_noise=args.action_noise,
             progress=progress,
         )
 
@@ -116,6 +125,8 @@ def _command(args: argparse.Namespace) -> str:
     words = ["guidewalk", "tune-stepping", "--robot", args.robot]
     for name in ("generations", "popsize", "episodes", "sigma", "seed", "push", "evaluate"):
         words += [f"--{name}", f"{getattr(args, name):g}"]
+    if args.action_noise:
+        words += ["--action-noise", f"{args.action_noise:g}"]
     if args.from_defaults:
         words.append("--from-defaults")
     for name, value in args.set:
