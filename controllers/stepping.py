@@ -55,6 +55,7 @@ from toolbox.errors import GuidewalkError
 __all__ = [
     "GAINS_FOLDER",
     "LegJoints",
+    "StepPhase",
     "SteppingController",
     "SteppingGains",
     "load_gains",
@@ -254,6 +255,54 @@ class _Leg:
         return pitch, roll, knee
 
 
+@dataclass
+class StepPhase:
+    """The stepping controller's clock: which leg stands, whether the other swings, and for how
+    long (s). After a touchdown both feet stay down for `double_support` s; then the trailing
+    foot swings until it touches down after `min_swing` s, and the legs swap. A walking
+    environment can run it on its feet's contacts as an observation
+    (`rl.envs.legged.LeggedEnv`'s `observe_step_phase`), so that a policy knows what the
+    controller knows of the step without the controller."""
+
+    double_support: float
+    min_swing: float
+    stance: int = 0
+    swinging: bool = False
+    time: float = 0.0
+
+    @classmethod
+    def of(cls, gains: SteppingGains, stance: int = 0) -> StepPhase:
+        """The clock of a controller with `gains`, at a walk's start: both feet down."""
+        return cls(gains.double_support, gains.min_swing, stance)
+
+    @property
+    def state(self) -> str:
+        """ "double" or "swing"."""
+        return "swing" if self.swinging else "double"
+
+    def reset(self, stance: int = 0) -> None:
+        self.stance, self.swinging, self.time = stance, False, 0.0
+
+    def advance(self, contacts: tuple[bool, bool], dt: float) -> str | None:
+        """Advance by a control step of `dt` s given the feet's contacts (left first); returns
+        "lift" when the swing begins, "land" at a touchdown that swaps the legs, else None."""
+        self.time += dt
+        if not self.swinging and self.time >= self.double_support:
+            self.swinging, self.time = True, 0.0
+            return "lift"
+        if self.swinging and self.time >= self.min_swing and contacts[1 - self.stance]:
+            self.stance, self.swinging, self.time = 1 - self.stance, False, 0.0
+            return "land"
+        return None
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"stance": self.stance, "state": self.state, "time": self.time}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.stance, self.time = int(state["stance"]), float(state["time"])
+        self.swinging = str(state["state"]) == "swing"
+
+
 class SteppingController:
     """The stepping controller (module docstring) of one robot.
 
@@ -311,25 +360,26 @@ class SteppingController:
 
     def reset(self, stance: int = 0) -> None:
         """Start a walk standing on both feet, `stance` the leg that stays down first."""
-        self.stance = stance
-        self.state = "double"
-        self.time = 0.0
+        self.phase = StepPhase.of(self.gains, stance)
         self._lift = np.zeros(3)
+
+    @property
+    def stance(self) -> int:
+        return self.phase.stance
+
+    @property
+    def state(self) -> str:
+        return self.phase.state
 
     def state_dict(self) -> dict[str, Any]:
         """The state machine as plain data (a walk's stance, phase, time in it and where the
         swing foot lifted), which `load_state_dict` restores: a walk resumed mid-step goes on
         as it would have."""
-        return {
-            "stance": self.stance,
-            "state": self.state,
-            "time": self.time,
-            "lift": self._lift.tolist(),
-        }
+        return {**self.phase.state_dict(), "lift": self._lift.tolist()}
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        self.stance, self.state = int(state["stance"]), str(state["state"])
-        self.time, self._lift = float(state["time"]), np.array(state["lift"], dtype=float)
+        self.phase.load_state_dict(state)
+        self._lift = np.array(state["lift"], dtype=float)
 
     # One control step ---------------------------------------------------------------------
     def targets(
@@ -338,16 +388,10 @@ class SteppingController:
         """Joint targets (rad, one per actuator) for the next control step of `dt` s, from the
         state in `data` (after mj_step1 or mj_forward: positions and velocities) and the feet's
         contacts (left first); advances the state machine."""
-        g = self.gains
         self._data = data
-        self.time += dt
+        if self.phase.advance(contacts, dt) == "lift":
+            self._lift = self._ankle(data, 1 - self.stance)
         swing = 1 - self.stance
-        if self.state == "double" and self.time >= g.double_support:
-            self.state, self.time = "swing", 0.0
-            self._lift = self._ankle(data, swing)
-        elif self.state == "swing" and self.time >= g.min_swing and contacts[swing]:
-            self.stance, swing = swing, self.stance
-            self.state, self.time = "double", 0.0
         self._out = np.zeros(self.model.nu)
         attitude = self._pelvis(data)
         if self.state == "double":
@@ -398,7 +442,7 @@ class SteppingController:
             )
         else:
             land[1] = self._lift[1]
-        u = min(self.time / g.step_time, 1.0)
+        u = min(self.phase.time / g.step_time, 1.0)
         blend = u * u * (3.0 - 2.0 * u)
         target = np.empty(3)
         target[:2] = self._lift[:2] + blend * (land - self._lift[:2])

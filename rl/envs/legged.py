@@ -6,12 +6,14 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from controllers.assistance import Assistance
+from controllers.stepping import StepPhase, load_gains
 from rl.envs.gait_phase import add_gait_sensors
 from rl.envs.mirror import Mirror, joint_mirror
 from rl.envs.walker import WalkerEnv
@@ -131,7 +133,13 @@ class LeggedEnv(WalkerEnv):
     it with a symmetric action, that is, never take the first step. With `observe_last_step`,
     last, the last touchdown's jump (`RewardTerms.last_jump`, m): the `step` and `symmetry`
     terms pay a touchdown against the step before it, which the rest of the observation does
-    not show once that foot has lifted again.
+    not show once that foot has lifted again. With `observe_step_phase`, last, the stepping
+    controller's clock run on the feet's contacts (`controllers.stepping.StepPhase`, with the
+    robot's tuned timing): 1.0 while a foot swings (0.0 with both down), the time in that
+    phase over the gains' `step_time` (capped at 2), and its stance leg (+1 left, -1 right).
+    A policy that observes it knows where in the step the controller would be, which a
+    memoryless actor cannot tell from the state (docs/experiments/infant_3d.md, "Cloning the
+    controller"); it decides no action.
 
     ## Rewards
     As the compass's (`rl.envs.reward_terms`): chosen by `rewards={name: weight}` among `or`,
@@ -199,6 +207,7 @@ class LeggedEnv(WalkerEnv):
         saturation_angle: float = 0.3,
         reward_targets: Mapping[str, float] | None = None,
         observe_last_step: bool = False,
+        observe_step_phase: bool = False,
     ) -> None:
         entry = get_robot(self.robot)
         self.description = description or entry.description()
@@ -230,7 +239,14 @@ class LeggedEnv(WalkerEnv):
         self._root_nv = 6 if self._free else len(root)
         model = mujoco.MjModel.from_xml_string(xml)
         self.observe_last_step = bool(observe_last_step)
-        observation_size = model.nq - n_skip + model.nv + 8 + self.observe_last_step
+        self.step_phase, self._phase_scale = None, 1.0
+        """The stepping controller's clock the observation shows, if it does."""
+        if observe_step_phase:
+            gains = load_gains(self.robot)
+            self.step_phase, self._phase_scale = StepPhase.of(gains), 1.0 / gains.step_time
+        observation_size = (
+            model.nq - n_skip + model.nv + 8 + self.observe_last_step + 3 * bool(observe_step_phase)
+        )
         super().__init__(
             xml,
             name=self.robot,
@@ -329,8 +345,13 @@ class LeggedEnv(WalkerEnv):
         # the phase (stance first) stays; the contacts and the stance flags swap
         gait = nq + nv + np.array([0, 1, 2, 3, 5, 4, 7, 6])
         last_step = nq + nv + 8 + np.arange(self.observe_last_step)  # a length: its own mirror
-        obs_perm = np.concatenate((qpos_perm[skip:] - skip, nq + qvel_perm, gait, last_step))
-        obs_sign = np.concatenate((qpos_sign[skip:], qvel_sign, np.ones(8 + len(last_step))))
+        # the step phase: swinging and time are their own mirror, the stance sign flips
+        phase = nq + nv + 8 + len(last_step) + np.arange(3 if self.step_phase else 0)
+        obs_perm = np.concatenate((qpos_perm[skip:] - skip, nq + qvel_perm, gait, last_step, phase))
+        phase_sign = [1.0, 1.0, -1.0][: len(phase)]
+        obs_sign = np.concatenate(
+            (qpos_sign[skip:], qvel_sign, np.ones(8 + len(last_step)), phase_sign)
+        )
         dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]  # every actuator drives one joint
         actuator_of_dof = {int(d): a for a, d in enumerate(dofs)}
         act_perm = np.array([actuator_of_dof[int(qvel_perm[d])] for d in dofs])
@@ -342,10 +363,32 @@ class LeggedEnv(WalkerEnv):
         flags = _STANCE_FLAGS[gait.stance]
         if self.observe_last_step:
             flags += (self._rewards.last_jump,)
+        phase = self.step_phase
+        if phase is not None:
+            flags += (
+                float(phase.swinging),
+                min(phase.time * self._phase_scale, 2.0),
+                1.0 - 2.0 * phase.stance,
+            )
         return np.concatenate(
             (self._observed_qpos, self._qvel, gait.state + gait.contacts, flags),
             dtype=np.float32,
         )
+
+    def _gait_updated(self) -> None:
+        if self.step_phase is not None:
+            self.step_phase.advance(self.gait.contacts, self.dt)
+
+    def episode_state(self) -> dict[str, Any]:
+        state = super().episode_state()
+        if self.step_phase is not None:
+            state["step_phase"] = self.step_phase.state_dict()
+        return state
+
+    def restore_episode_state(self, state: dict[str, Any]) -> None:
+        super().restore_episode_state(state)
+        if self.step_phase is not None:
+            self.step_phase.load_state_dict(state["step_phase"])
 
     # Episodes ------------------------------------------------------------------------------
     def reset_model(self) -> NDArray[np.float32]:
@@ -358,6 +401,8 @@ class LeggedEnv(WalkerEnv):
             qpos[self._root_nq :] += draw[:joints]
             qvel += draw[joints:]
         self.set_state(qpos, qvel)
+        if self.step_phase is not None:
+            self.step_phase.reset(stance=0)
         return self._begin_episode(stance=0)
 
 

@@ -268,6 +268,10 @@ class WalkerEnv(MujocoEnv):
         strikes itself; None leaves it to the gait phase's contact rule."""
         return None
 
+    def _gait_updated(self) -> None:
+        """Called once the gait phase has taken the feet's contacts, at a reset and after every
+        control step, before the observation."""
+
     def _observation(self) -> NDArray[np.float32]:
         raise NotImplementedError
 
@@ -284,6 +288,7 @@ class WalkerEnv(MujocoEnv):
     def _begin_episode(self, stance: int) -> NDArray[np.float32]:
         """Call at the end of `reset_model`, once the state is set (and mj_forward has run)."""
         state = self.gait.reset(self._gait_sensors, stance)
+        self._gait_updated()
         self._rewards.reset(state, self._hip_x())
         self._steps = 0
         self._start_x = self._stance_foot_x()
@@ -360,6 +365,7 @@ class WalkerEnv(MujocoEnv):
             self._warning_count = count
             return self._unstable_step()
         touchdown = self.gait.update(self._gait_sensors, self._touchdown())
+        self._gait_updated()
         state = self.gait.state
         fell = self._fallen()
         truncated = not fell and self._steps >= self._max_steps
