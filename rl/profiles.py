@@ -134,6 +134,9 @@ class RobotProfile:
     learner: Mapping[str, Any] = field(default_factory=_frozen)
     """`DDPGConfig` fields that replace its defaults in this robot's runs; the learner options
     of `train`, `experiment` and `bench learn` override them."""
+    fine_tune_learner: Mapping[str, Any] = field(default_factory=_frozen)
+    """`DDPGConfig` fields that replace `learner`'s in a run that starts from a policy
+    (`TrainConfig.init`), where a run's own learner options leave them at `learner`'s."""
     walking_threshold: float = 3.0
     """Unassisted distance in 10 s (m) that counts as walking in the experiment."""
     env_kwargs: Mapping[str, Any] = field(default_factory=_frozen)
@@ -154,7 +157,14 @@ class RobotProfile:
             raise ValueError(f"withdraw must lie in (0, 1], got {self.withdraw}")
         if self.distance_reward not in ("final", "progress", "none"):
             raise ValueError(f"distance_reward must be final or progress: {self.distance_reward}")
-        for name in ("gait_rewards", "deadband", "curriculum", "learner", "env_kwargs"):
+        for name in (
+            "gait_rewards",
+            "deadband",
+            "curriculum",
+            "learner",
+            "fine_tune_learner",
+            "env_kwargs",
+        ):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
 
@@ -249,11 +259,26 @@ _INFANT_3D = replace(
     # (infant_3d.md, "A body that can stand"); `swing` 2.0, `width`, `heading` stopped the scurry,
     # the straddle and the turn ("A scout against the scurry"); untried on `mimo`.
     gait_rewards={**_GAIT_TERMS, "alive": 0.1, "swing": 2.0, "width": 0.05, "heading": 0.05},
-    env_kwargs={**_INFANT_PLANAR.env_kwargs, "saturation_angle": 0.1},
+    # The step phase lets a policy clone the stepping controller (infant_3d.md, "Cloning the
+    # controller").
+    env_kwargs={
+        **_INFANT_PLANAR.env_kwargs,
+        "saturation_angle": 0.1,
+        "observe_step_phase": True,
+    },
     # No mirror loss in 3D: from the start it made every 3D policy hop (infant_planar.md, "Hops"),
     # and the plane's late loss broke every seed's gait (infant_3d.md, "The plane's late mirror
     # loss in 3D").
     learner={"gaussian_sigma": 0.05},
+    # A policy cloned from the stepping controller falls under the exploration noise a learner
+    # from scratch needs; its critic learns its values before the actor moves, in small steps,
+    # held near the clone (infant_3d.md, "Fine-tuning the clone").
+    fine_tune_learner={
+        "gaussian_sigma": 0.01,
+        "actor_start": 10_000,
+        "actor_lr": 1e-4,
+        "prior_loss": 4.0,
+    },
     x0=(0.0, 1.0),
     withdraw=0.2,
 )

@@ -141,12 +141,12 @@ def mirror_error(actor: MLP, obs: torch.Tensor) -> torch.Tensor:
     )
 
 
-@pytest.mark.parametrize("mirror_loss", [0.0, 4.0])
+@pytest.mark.parametrize(("mirror_loss", "prior_loss"), [(0.0, 0.0), (4.0, 0.0), (4.0, 0.4)])
 @pytest.mark.parametrize("kernels", [True, False])
 @pytest.mark.parametrize("twin_critics", [False, True])
-def test_update_matches_an_autograd_reference(twin_critics, kernels, mirror_loss):
+def test_update_matches_an_autograd_reference(twin_critics, kernels, mirror_loss, prior_loss):
     """One update against the textbook: autograd, F.mse_loss, torch's plain Adam (and the
-    mirror-symmetry loss written out)."""
+    mirror-symmetry loss and the prior's pull written out)."""
     config = DDPGConfig(
         **SMALL,
         twin_critics=twin_critics,
@@ -154,9 +154,15 @@ def test_update_matches_an_autograd_reference(twin_critics, kernels, mirror_loss
         tau=0.1,
         kernels=kernels,
         mirror_loss=mirror_loss,
+        prior_loss=prior_loss,
     )
     agent = DDPG(SPACES, config, seed=0, mirror=MIRROR)
     fill(agent, 30)
+    prior = copy.deepcopy(agent.actor)
+    with torch.no_grad():
+        for p in prior.parameters():
+            p.add_(0.3 * torch.randn(p.shape, generator=torch.Generator().manual_seed(1)))
+    agent.set_prior(prior.state_dict())
     actor, critic = copy.deepcopy(agent.actor), copy.deepcopy(agent.critic)
     actor_target, critic_target = (
         copy.deepcopy(agent.actor_target),
@@ -178,7 +184,13 @@ def test_update_matches_an_autograd_reference(twin_critics, kernels, mirror_loss
     critic_opt.zero_grad()
     critic_loss.backward()
     critic_opt.step()
-    actor_loss = -critic[0](obs, actor(obs)).mean() + mirror_loss * mirror_error(actor, obs)
+    q = critic[0](obs, actor(obs))
+    pull = (actor(obs) - prior(obs).detach()).square().sum(1).mean()
+    actor_loss = (
+        -q.mean()
+        + mirror_loss * mirror_error(actor, obs)
+        + prior_loss * q.detach().abs().mean() * pull
+    )
     actor_opt = torch.optim.Adam(actor.parameters(), config.actor_lr)
     actor_opt.zero_grad()
     actor_loss.backward()

@@ -162,4 +162,9 @@ def test_bad_experiment_arguments(tmp_path):
         run_experiment(BASE, 0, tmp_path)
     with pytest.raises(ValueError, match="backend"):
         run_experiment(BASE, 1, tmp_path, models=("or",), backend="slurm")
-    assert set(MODELS) == {*PAPER_MODELS, "g+or"} and PAPER_MODELS == ("p+or", "or", "p+for", "for")
+    assert set(MODELS) == {*PAPER_MODELS, "g+or", "gb+or"} and PAPER_MODELS == (
+        "p+or",
+        "or",
+        "p+for",
+        "for",
+    )

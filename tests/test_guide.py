@@ -1,4 +1,4 @@
-"""The stepping guide (Model g+or): the stepping controller's actions blended into the learner's,
+"""The stepping guide (Model gb+or): the stepping controller's actions blended into the learner's,
 the share withdrawn by the schedule; what the environment executes, what the buffer stores, the
 run's files and its exact resume, batches, refusals and the experiment's row."""
 
@@ -158,8 +158,8 @@ def test_a_robot_the_controller_cannot_drive_is_refused_in_one_line(
 
 def test_the_experiment_runs_the_guided_model(tmp_path):
     base = tiny(400, robot="infant-planar", eval_every=200, checkpoint_every=400, select_top=0)
-    summary = run_experiment(base, seeds=1, out=tmp_path, models=("g+or",), workers=1)
-    assert set(summary["table"]) == {"g+or"}
-    run = RunDir.seed_folder(tmp_path / "g+or", 0)
+    summary = run_experiment(base, seeds=1, out=tmp_path, models=("gb+or",), workers=1)
+    assert set(summary["table"]) == {"gb+or"}
+    run = RunDir.seed_folder(tmp_path / "gb+or", 0)
     assert json.loads((run / RunDir.CONFIG).read_text())["parent"] == "stepping"
-    assert "| g+or |" in (tmp_path / "table.md").read_text()
+    assert "| gb+or |" in (tmp_path / "table.md").read_text()

@@ -56,6 +56,8 @@ of `rl.envs.reward_terms` is a gait term, added by the profile or the run."""
 
 
 PARENTS = ("tuned", "none", "stepping")
+TEACHER = "stepping"
+"""`TrainConfig.init` that starts a run from the robot's stepping controller, cloned."""
 """The parent's kinds of help (`TrainConfig.parent`)."""
 
 
@@ -185,13 +187,15 @@ class TrainConfig:
     """DDPG's hyperparameters; None: `default_learner` of the robot."""
     init: str | None = None
     """The policy to fine-tune (`rl.learning.fine_tuning`): a run folder (its best policy, else
-    its final one), a policy file or a shipped policy's name such as infant-planar/p+or. The
+    its final one), a policy file, a shipped policy's name such as infant-planar/p+or, or
+    "stepping": the robot's stepping controller, cloned by DAgger (`rl.learning.cloning`). The
     actor, the critic where the source keeps one, and the first `learning_starts` steps'
     actions (plus the exploration noise) come from it; a run records its file's absolute path
     (a shipped one's name)."""
     init_sha256: str | None = None
-    """The SHA-256 of `init`'s file, which the trainer records; a run trained again from its
-    config.json refuses a file that has changed since."""
+    """The SHA-256 of `init`'s file (of the stepping gains' file for "stepping"), which the
+    trainer records; a run trained again from its config.json refuses a file that has changed
+    since."""
 
     def __post_init__(self) -> None:
         if self.parent not in PARENTS:
@@ -217,7 +221,7 @@ class TrainConfig:
         p = self.profile()
         if self.deadband:
             check_deadband(self.deadband, parent_axes(self.robot))
-        if self.parent == "stepping":
+        if self.parent == "stepping" or self.init == TEACHER:
             _check_guide(p, self.environment_arguments())
         if self.ddpg is None:
             object.__setattr__(self, "ddpg", default_learner(self.robot))
@@ -280,9 +284,22 @@ class TrainConfig:
             deadband=dict(p.deadband if self.deadband is None else self.deadband),
             env_kwargs=self.environment_arguments(),
             env_complete=True,
-            # a fine-tuned run's buffer starts with its policy's behaviour, not random actions
-            ddpg=replace(self.ddpg, warmup="policy") if self.init else self.ddpg,
+            ddpg=self._learner(p),
         )
+
+    def _learner(self, p: RobotProfile) -> DDPGConfig:
+        """`ddpg`; for a fine-tuned run, whose buffer starts with its policy's behaviour rather
+        than random actions, with the profile's `fine_tune_learner` where `ddpg` has the
+        profile's own `learner` settings."""
+        if not self.init:
+            return self.ddpg
+        plain = default_learner(self.robot)
+        tuned = {
+            name: value
+            for name, value in p.fine_tune_learner.items()
+            if getattr(self.ddpg, name) == getattr(plain, name)
+        }
+        return replace(self.ddpg, warmup="policy", **tuned)
 
     def _refill(self, p: RobotProfile) -> int:
         """`refill`, else the profile's for the pelvis parent and 0 for the stepping guide."""

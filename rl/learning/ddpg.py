@@ -127,6 +127,15 @@ class DDPGConfig:
     """Clip of the target policy noise: TD3."""
     policy_delay: int = 1
     """Actor and target updates once every policy_delay critic updates (TD3: 2; DDPG: 1)."""
+    actor_start: int = 0
+    """Critic updates before the actor's first: 0 (DDPG, TD3, SB3). A run that fine-tunes a
+    policy lets its new critic learn that policy's values first, as the critic's gradient
+    would otherwise move the actor at random (the targets track all along)."""
+    prior_loss: float = 0.0
+    """Weight w of a pull towards a prior actor mu_0 (`DDPG.set_prior`: the policy a run
+    fine-tunes), w mean_batch|Q| mean_batch |mu(s) - mu_0(s)|^2 on the actor, scaled by the
+    critic's values as in TD3+BC (Fujimoto & Gu 2021, whose alpha = 2.5 is w = 0.4), so
+    that the weight does not depend on the reward's scale; 0, or no prior, turns it off."""
     torch_threads: int | None = 1
     """torch.set_num_threads at construction (a process-wide setting): 1 measured fastest on
     this project's 2-core machine; None leaves torch's setting alone."""
@@ -170,6 +179,10 @@ class DDPGConfig:
             raise ValueError(f"mirror_loss must be >= 0 and finite, got {self.mirror_loss}")
         if self.mirror_loss_start < 0:
             raise ValueError(f"mirror_loss_start must be >= 0, got {self.mirror_loss_start}")
+        if self.actor_start < 0:
+            raise ValueError(f"actor_start must be >= 0, got {self.actor_start}")
+        if not (math.isfinite(self.prior_loss) and self.prior_loss >= 0.0):
+            raise ValueError(f"prior_loss must be >= 0 and finite, got {self.prior_loss}")
 
     @classmethod
     def td3(cls, **overrides: Any) -> DDPGConfig:
@@ -456,6 +469,8 @@ class DDPG:
         """Transitions stored so far."""
         self.n_updates = 0
         """Gradient steps of the critic so far."""
+        self.prior: MLP | None = None
+        """The actor that `DDPGConfig.prior_loss` pulls towards (`set_prior`), if any."""
         self._obs: NDArray[np.float32] | None = None
         self.index = 0
         """This agent's row in its kernels' stacks (0 alone; its place in a `DDPGBatch`)."""
@@ -575,7 +590,8 @@ class DDPG:
         losses = {"critic_loss": self._critic_step(obs, actions, target)}
         self.n_updates += 1
         if self.n_updates % self.config.policy_delay == 0:
-            losses["actor_loss"] = self._actor_step(obs)
+            if self.n_updates > self.config.actor_start:
+                losses["actor_loss"] = self._actor_step(obs)
             self.soft_update()
         return losses
 
@@ -593,11 +609,21 @@ class DDPG:
         self.critic_optimizer.step()
         return loss.detach()
 
+    def set_prior(self, actor: Mapping[str, Tensor]) -> None:
+        """Make the actor of state dict `actor` the prior `DDPGConfig.prior_loss` pulls
+        towards (kept as a copy: frozen)."""
+        self.prior = copy.deepcopy(self.actor).requires_grad_(False)
+        self.prior.load_state_dict(actor)
+
     def _actor_step(self, obs: Tensor) -> Tensor:
         """An Adam step of the actor on -mean Q(s, mu(s)) of the (first) critic, plus the
-        mirror-symmetry loss; returns that loss."""
+        mirror-symmetry loss and the prior's pull; returns that loss."""
         actions = self.actor(obs)
-        loss = -self.critic[0](obs, actions).mean()
+        q = self.critic[0](obs, actions)
+        loss = -q.mean()
+        if self.prior is not None and self.config.prior_loss:
+            weight = self.config.prior_loss * q.detach().abs().mean()
+            loss = loss + weight * (actions - self.prior(obs)).square().sum(1).mean()
         if self.mirror is not None and self.mirror_weight:
             m = self.mirror
             images = self.actor(obs[:, m.obs_perm] * torch.from_numpy(m.obs_sign))
@@ -640,6 +666,8 @@ class DDPG:
             "num_timesteps": self.num_timesteps,
             "n_updates": self.n_updates,
         }
+        if self.prior is not None:
+            state["prior"] = _copied(self.prior.state_dict())
         if include_buffer:
             state["buffer"] = self.buffer.state_dict()
         return state
@@ -653,6 +681,8 @@ class DDPG:
         self.rng.bit_generator.state = state["rng"]
         self.generator.set_state(state["generator"])
         self.num_timesteps, self.n_updates = state["num_timesteps"], state["n_updates"]
+        if "prior" in state:
+            self.set_prior(state["prior"])
         if "buffer" in state:
             self.buffer.load_state_dict(state["buffer"])
         else:

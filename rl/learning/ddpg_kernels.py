@@ -368,12 +368,14 @@ class KernelSteps:
             agents[i].n_updates += 1
         moved = [i for i in due if agents[i].n_updates % self.config.policy_delay == 0]
         if moved:
-            actor_losses = self._actor_step(obs, moved, together)
+            acting = [i for i in moved if agents[i].n_updates > self.config.actor_start]
+            actor_losses = self._actor_step(obs, acting, together) if acting else []
             if together:
                 torch._foreach_lerp_(self._targets, self._online, self.config.tau)
             for i in moved:
                 if not together:
                     agents[i].soft_update()
+            for i in acting:
                 losses[i]["actor_loss"] = actor_losses[i]
         return [losses[i] for i in due]
 
@@ -424,8 +426,11 @@ class KernelSteps:
         batch = 1.0 / self.config.batch_size
         q = self._critic_passes[0]
         actions = self._actor_pass.forward(obs)
-        loss = -q.forward(obs, actions).mean((1, 2))
+        values = q.forward(obs, actions)
+        loss = -values.mean((1, 2))
         dq_da = q.backward(self._grad_q.fill_(-batch), param_grads=False, extra_grad=True)
+        if self.config.prior_loss and all(agent.prior is not None for agent in self.agents):
+            loss += self._prior_gradient(obs, actions, values, dq_da)
         weights = [] if self.mirror is None else [a.mirror_weight for a in self.agents]
         if not any(weights):
             self._actor_pass.backward(dq_da)
@@ -434,6 +439,18 @@ class KernelSteps:
             loss += self._mirror_backward(obs, actions, dq_da)
         self._step(self.actor_optimizer, "actor_optimizer", due, together)
         return list(loss.unbind())
+
+    def _prior_gradient(
+        self, obs: Tensor, actions: Tensor, values: Tensor, dq_da: Tensor
+    ) -> Tensor:
+        """Add the gradients of the prior's pull, w mean|Q| mean |mu(s) - mu_0(s)|^2
+        (`DDPGConfig.prior_loss`), to dq_da (through `actions` = mu(obs)); returns it per
+        agent."""
+        prior = torch.stack([agent.prior(obs[i]) for i, agent in enumerate(self.agents)])
+        diff = actions - prior
+        weight = self.config.prior_loss * values.abs().mean((1, 2), keepdim=True)
+        dq_da.add_(diff * weight * (2.0 / self.config.batch_size))
+        return weight[:, 0, 0] * diff.square().sum(2).mean(1)
 
     def _mirror_backward(self, obs: Tensor, actions: Tensor, dq_da: Tensor) -> Tensor:
         """The actor's gradients of -mean Q (dq_da, through `actions` = mu(obs)) plus those of

@@ -9,8 +9,10 @@ median, interquartile range and bootstrap 95 % interval over seeds, with Mann-Wh
 p+or against the others; the figure is the median learning curves with bootstrap bands (the
 paper's Fig. 5). `sb3` adds what a user would pick instead as a fifth row: Stable-Baselines3's
 TD3 on Model_or's environment and reward, without a parent (`rl.learning.sb3_baseline`), one
-process or task per seed. `g+or` adds the stepping guide (`rl.learning.guide`): the stepping
-controller's actions blended into the learner's and withdrawn as the pelvis forces are.
+process or task per seed. `g+or` starts from the stepping controller, cloned
+(`rl.learning.cloning`), and fine-tunes it on Model_or's reward without a parent; `gb+or`
+blends the controller's actions into the learner's and withdraws them as the pelvis forces are
+(`rl.learning.guide`).
 """
 
 from __future__ import annotations
@@ -55,11 +57,13 @@ MODELS: dict[str, dict[str, str]] = {
     "or": {"parent": "none", "reward": "or"},
     "p+for": {"parent": "tuned", "reward": "for"},
     "for": {"parent": "none", "reward": "for"},
-    "g+or": {"parent": "stepping", "reward": "or"},
+    "g+or": {"parent": "none", "reward": "or", "init": "stepping"},
+    "gb+or": {"parent": "stepping", "reward": "or"},
 }
-"""The paper's models: Model_p+or is the guide model, the other three its controls; g+or is
-guided by the stepping controller's actions instead of the pelvis forces (`rl.learning.guide`;
-the robots with stepping gains only)."""
+"""The paper's models: Model_p+or is the guide model, the other three its controls. The robots
+with stepping gains have two more: g+or starts from the stepping controller's clone, gb+or is
+guided by the controller's actions blended into its own (docs/experiments/infant_3d.md,
+"Fine-tuning the clone")."""
 PAPER_MODELS = ("p+or", "or", "p+for", "for")
 """The models an experiment runs unless told which: the paper's four."""
 BASELINES: dict[str, dict[str, str]] = {"sb3": {"parent": "none", "reward": "or"}}

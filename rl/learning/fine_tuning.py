@@ -21,7 +21,7 @@ from rl.learning.pretrained import pretrained, pretrained_names
 from rl.learning.run_dir import RunDir
 from toolbox.errors import GuidewalkError
 
-__all__ = ["InitMismatchError", "InitSource", "find_init", "start_from"]
+__all__ = ["InitMismatchError", "InitSource", "find_init", "set_actor", "start_from"]
 
 
 class InitMismatchError(GuidewalkError):
@@ -91,12 +91,19 @@ def start_from(agent: DDPG, source: InitSource, robot: str) -> None:
         raise InitMismatchError(
             f"--init {source.name}'s critic does not fit this run's (--td3 differs?)"
         )
-    # load_state_dict copies into the parameters in place: those of a batch's stacks stay so
-    agent.actor.load_state_dict(networks.actor)
-    agent.actor_target.load_state_dict(networks.actor)
+    set_actor(agent, networks.actor)
     if networks.critic is not None:
         agent.critic.load_state_dict(networks.critic)
         agent.critic_target.load_state_dict(networks.critic)
+
+
+def set_actor(agent: DDPG, actor: dict) -> None:
+    """Set `agent`'s actor and its target to the state dict `actor`, and make it the prior
+    that the learner's `prior_loss` pulls towards."""
+    # load_state_dict copies into the parameters in place: those of a batch's stacks stay so
+    agent.actor.load_state_dict(actor)
+    agent.actor_target.load_state_dict(actor)
+    agent.set_prior(actor)
 
 
 def _shape(shape: tuple[int, tuple[int, ...], int]) -> str:

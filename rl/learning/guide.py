@@ -1,6 +1,6 @@
 """The stepping guide: the stepping controller as the parent's help, blended into the actions.
 
-A run with `TrainConfig(parent="stepping")` (Model g+or, `rl.learning.experiment`) trains with no
+A run with `TrainConfig(parent="stepping")` (Model gb+or, `rl.learning.experiment`) trains with no
 forces on the pelvis; instead, the environment executes
 
     a = (1 - b) a_policy + b a_controller,

@@ -112,6 +112,8 @@ class RunDir:
     EvalCallback keeps best_model: off-policy learners can lose a gait they found, and a
     researcher wants the one they saw walk."""
     SELECTION = "selection.json"
+    CLONE = "clone.json"
+    """How a run that starts from the stepping controller cloned it (`rl.learning.cloning`)."""
     SB3_POLICY = "policy.zip"
     SB3_BEST_POLICY = "best_policy.zip"
     SB3_LEARNER = "sb3-td3"
@@ -128,6 +130,7 @@ class RunDir:
         POLICY,
         BEST_POLICY,
         SELECTION,
+        CLONE,
         SB3_POLICY,
         SB3_BEST_POLICY,
     )

@@ -19,6 +19,8 @@ A single run is a batch of one.
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
 import re
 import time
 import warnings
@@ -35,7 +37,9 @@ from tqdm import tqdm
 
 from controllers.parent import ParentSystem, body_properties, tune_parent
 from controllers.schedules import Schedule, make_schedule
-from rl.learning.config import TrainConfig, env_description, make_env
+from controllers.stepping import GAINS_FOLDER
+from rl.learning.cloning import clone_stepping
+from rl.learning.config import TEACHER, TrainConfig, env_description, make_env
 from rl.learning.ddpg import DDPG, DDPGBatch
 from rl.learning.evaluation import (
     Candidates,
@@ -46,7 +50,7 @@ from rl.learning.evaluation import (
     selection_rank,
     summarise,
 )
-from rl.learning.fine_tuning import InitMismatchError, find_init, start_from
+from rl.learning.fine_tuning import InitMismatchError, find_init, set_actor, start_from
 from rl.learning.guide import SteppingGuide, guide_share
 from rl.learning.provenance import MixedRunWarning
 from rl.learning.replay_log import ReplayLog
@@ -94,13 +98,19 @@ class Trainer:
         maps = self.env.unwrapped.mirror() if c.mirror or c.ddpg.mirror_loss else None
         spaces = (self.env.observation_space, self.env.action_space)
         self.agent = DDPG(spaces, c.ddpg, c.seed, mirror=maps)
+        self._clone: dict[str, Any] | None = None
+        """How the stepping controller was cloned, for a new run that starts from it."""
         if fresh and c.init is not None:
-            self.config = c = self._start_from(c.init)
+            self.config = c = (
+                self._clone_teacher() if c.init == TEACHER else self._start_from(c.init)
+            )
         self.mirror = maps if c.mirror else None
         self.schedule = self._make_schedule()
         self._apply(self.schedule.x)
         self.run_dir = out if isinstance(out, RunDir) else RunDir.create(out, overwrite)
         self.out = self.run_dir.path
+        if self._clone is not None:
+            (self.run_dir / RunDir.CLONE).write_text(json.dumps(self._clone, indent=2) + "\n")
         self.replay = ReplayLog(self.run_dir / RunDir.REPLAY)
         """The replay buffer's transitions as the last checkpoint wrote them."""
         self.step = 0
@@ -145,6 +155,26 @@ class Trainer:
             )
         start_from(self.agent, source, c.robot)
         return replace(c, init=source.name, init_sha256=source.sha256)
+
+    def _clone_teacher(self) -> TrainConfig:
+        """Set the agent's actor to the stepping controller's clone (`rl.learning.cloning`);
+        returns the configuration that records the gains' SHA-256."""
+        c = self.config
+        digest = hashlib.sha256((GAINS_FOLDER / f"{c.robot}.json").read_bytes()).hexdigest()
+        if c.init_sha256 is not None and digest != c.init_sha256:
+            raise InitMismatchError(
+                f"--init {TEACHER}: {c.robot}'s stepping gains have changed since the run this "
+                f"configuration is of recorded them (SHA-256 {c.init_sha256[:12]}..., now "
+                f"{digest[:12]}...)"
+            )
+        env = make_env(c)
+        try:
+            clone = clone_stepping(env, c.ddpg.hidden, c.seed)
+        finally:
+            env.close()
+        set_actor(self.agent, clone.actor)
+        self._clone = clone.record()
+        return replace(c, init_sha256=digest)
 
     def _apply(self, x: np.ndarray) -> None:
         if self.parent is not None:

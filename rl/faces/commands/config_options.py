@@ -199,6 +199,9 @@ LEARNER_OPTIONS = (
     ConfigOption("--final-init", "ddpg.final_init", names={"lillicrap": 3e-3, "fan-in": None}),
     ConfigOption("--mirror-loss", "ddpg.mirror_loss", metavar="W"),
     ConfigOption("--mirror-loss-start", "ddpg.mirror_loss_start", metavar="STEPS"),
+    ConfigOption("--actor-lr", "ddpg.actor_lr", metavar="LR"),
+    ConfigOption("--actor-start", "ddpg.actor_start", metavar="UPDATES"),
+    ConfigOption("--prior-loss", "ddpg.prior_loss", metavar="W"),
 )
 """The learner's options (with --td3, `add_options`) of the same commands."""
 _BY_FIELD = {o.field: o for o in (*_TRAINER, *RUN_OPTIONS, *LEARNER_OPTIONS)}

@@ -36,8 +36,9 @@ def register(
     experiment.add_argument(
         "--models",
         default="p+or,or,p+for,for",
-        help="comma-separated models to run: the paper's four, g+or guided by the stepping "
-        "controller's actions (robots with stepping gains), and sb3 for Stable-Baselines3's "
+        help="comma-separated models to run: the paper's four; on robots with stepping gains, "
+        "g+or, the stepping controller cloned and fine-tuned, and gb+or, guided by its actions "
+        "blended into the learner's; and sb3 for Stable-Baselines3's "
         "TD3 on Model_or's environment and reward without a parent, one seed at a time",
     )
     option("eval_every").add_to(experiment)
