@@ -20,8 +20,8 @@ A run folder holds
 | `best_policy.pt`     | the policy of the best multi-start unassisted evaluation so far; when   |
 |                      | training ends, the best of the top candidates from more starts           |
 | `selection.json`     | that final selection: each candidate's step and both evaluations          |
-| `policy.zip`,        | a Stable-Baselines3 run's (`rl.learning.sb3_baseline`) instead of the    |
-| `best_policy.zip`    | two above                                                                |
+| `policy.zip`,        | a Stable-Baselines3 or sb3-contrib run's (TD3, SAC, CrossQ:             |
+| `best_policy.zip`    | `rl.learning.sb3_baseline`) instead of the two above                     |
 | `tensorboard/`       | TensorBoard scalars                                                      |
 
 A shipped policy (`rl.learning.pretrained`) is such a folder cut down to config.json,
@@ -76,15 +76,29 @@ PROGRESS_FIELDS = (
 
 
 class SB3Policy:
-    """A saved Stable-Baselines3 TD3 policy behind the `predict` of guidewalk's agents."""
+    """A saved Stable-Baselines3 (or sb3-contrib) policy behind the `predict` of guidewalk's
+    agents.
 
-    def __init__(self, path: str | Path) -> None:
-        from stable_baselines3 import TD3
+    Parameters
+    ----------
+    path
+        Its policy.zip or best_policy.zip.
+    learner
+        What its run's config.json says as "learner": which algorithm's class loads it
+        (`rl.learning.sb3_baseline.ALGORITHMS`).
+    """
 
-        self.model = TD3.load(path, device="cpu")
+    def __init__(self, path: str | Path, learner: str = "sb3-td3") -> None:
+        from rl.learning.sb3_baseline import algorithm_of  # which imports this module
+
+        algorithm = algorithm_of(learner)
+        if algorithm is None:
+            raise ValueError(f"{learner!r} is not a Stable-Baselines3 learner")
+        self.model = algorithm.load_class().load(path, device="cpu")
 
     def predict(self, obs: Any, deterministic: bool = True) -> tuple[np.ndarray, None]:
-        """(action, None), deterministic as guidewalk's agents' (exploration is training's)."""
+        """(action, None), deterministic as guidewalk's agents' (exploration is training's);
+        the library's `predict` puts the policy in eval mode (CrossQ's batch statistics)."""
         return self.model.predict(obs, deterministic=True)[0], None
 
 
@@ -116,7 +130,8 @@ class RunDir:
     SB3_BEST_POLICY = "best_policy.zip"
     SB3_LEARNER = "sb3-td3"
     """A run of Stable-Baselines3's TD3 (`rl.learning.sb3_baseline`) says so in config.json's
-    "learner" (a key TrainConfig leaves out) and keeps SB3's policy files."""
+    "learner" (a key TrainConfig leaves out) and keeps SB3's policy files; so do those of the
+    other algorithms there ("sb3-sac", "sb3-crossq": `sb3_learners`)."""
     TENSORBOARD = "tensorboard"
     FILES = (
         CONFIG,
@@ -195,10 +210,24 @@ class RunDir:
         for folder in (self.TENSORBOARD, self.REPLAY):
             shutil.rmtree(self.path / folder, ignore_errors=True)
 
-    def is_sb3(self) -> bool:
-        """Whether the run is Stable-Baselines3's."""
+    @staticmethod
+    def sb3_learners() -> tuple[str, ...]:
+        """The "learner"s of runs of Stable-Baselines3's and sb3-contrib's algorithms, which
+        keep the libraries' policy files (`rl.learning.sb3_baseline.ALGORITHMS`)."""
+        from rl.learning.sb3_baseline import ALGORITHMS  # which imports this module
+
+        return tuple(algorithm.learner for algorithm in ALGORITHMS.values())
+
+    def learner(self) -> str | None:
+        """What config.json says as "learner" (None for guidewalk's own, which says none, or
+        for a folder without one)."""
         config = self.path / self.CONFIG
-        return config.exists() and self.read_config().get("learner") == self.SB3_LEARNER
+        return self.read_config().get("learner") if config.exists() else None
+
+    def is_sb3(self) -> bool:
+        """Whether the run is of a Stable-Baselines3 or sb3-contrib algorithm."""
+        learner = self.learner()
+        return learner is not None and learner in self.sb3_learners()
 
     def policy_path(self, best: bool = False) -> Path:
         return self._policy_path(best, self.is_sb3())
@@ -212,7 +241,8 @@ class RunDir:
         """The trained policy (the final one, or with `best` the best one), to act with, and
         the run's configuration; an SB3 run's policy behind the same `predict`."""
         data = self.read_config()  # read once: it also says which learner's files to load
-        config, sb3 = TrainConfig.from_dict(data), data.get("learner") == self.SB3_LEARNER
+        learner = data.get("learner")
+        config, sb3 = TrainConfig.from_dict(data), learner in self.sb3_learners()
         path = self._policy_path(best, sb3)
         if best and not path.exists() and self._policy_path(False, sb3).exists():
             raise FileNotFoundError(
@@ -222,7 +252,7 @@ class RunDir:
         if not path.exists():
             raise FileNotFoundError(f"{path} not found: is {self.path} a finished guidewalk run?")
         try:
-            agent = SB3Policy(path) if sb3 else Policy.load(path)
+            agent = SB3Policy(path, learner) if sb3 else Policy.load(path)
         except Exception as exc:
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise CheckpointError(f"{path} cannot be loaded ({reason})") from None
@@ -300,9 +330,11 @@ class RunDir:
         path = self.path / self.CHECKPOINT
         if not path.exists():
             if self.is_sb3():
+                from rl.learning.sb3_baseline import algorithm_of  # which imports this module
+
                 raise CheckpointError(
-                    f"{self.path} is a run of Stable-Baselines3's TD3, which keeps no "
-                    "checkpoint: it does not resume"
+                    f"{self.path} is a run of {algorithm_of(self.learner()).title}, which "
+                    "keeps no checkpoint: it does not resume"
                 )
             if (self.path / self.OLD_CHECKPOINT).exists():
                 raise CheckpointError(

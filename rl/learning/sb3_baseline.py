@@ -1,22 +1,31 @@
-"""Stable-Baselines3's TD3 as a run: what a user would pick instead of guidewalk's learner.
+"""Stable-Baselines3's TD3 and SAC and sb3-contrib's CrossQ as runs: what a user would pick
+instead of guidewalk's learner.
 
-It trains on the run's environment, reward and budget without a parent or mirrored
-transitions, at the sizes a user would pick for the task: the configuration's hidden layers,
-Gaussian noise 0.1, batch 256, learning_starts 1000, SB3's other defaults (`sb3_config`).
-Every `eval_every` steps it is evaluated unassisted as guidewalk's trainer evaluates
-(`eval_episodes` perturbed starts, the same start seeds), and its best policy chosen by the
-trainer's rule (`selection_rank`, then the final selection of `Candidates`). The run folder
-is guidewalk's (`RunDir`: config.json, saying "learner": "sb3-td3", provenance.json,
-progress.csv, selection.json) with SB3's own policy files, policy.zip and best_policy.zip, so
-that `guidewalk evaluate` and `view` and the experiment's table read it as any run. SB3's runs
-do not resume: a checkpoint would need its replay buffer.
+Each trains on the run's environment, reward and budget without a parent or mirrored
+transitions, with its library's own defaults but for the network sizes, which are the
+configuration's hidden layers (64-64 by default: SAC's 256-256 and CrossQ's 256-256 actor and
+1024-1024 critics, 2048-2048 in its paper, do not fit a 2-core CPU). TD3 has, as before, a
+user's settings for the task on top: Gaussian exploration noise 0.1, batch 256,
+learning_starts 1000. What differs between the algorithms is a row of `ALGORITHMS`; the rest
+is one code path, `train_sb3`. Every `eval_every` steps the policy is evaluated unassisted as
+guidewalk's trainer evaluates (`eval_episodes` perturbed starts, the same start seeds, through
+the library's `predict`, deterministic, which puts CrossQ's batch normalisation in eval mode),
+and its best policy chosen by the trainer's rule (`selection_rank`, then the final selection
+of `Candidates`). The run folder is guidewalk's (`RunDir`: config.json, whose "learner" says
+which algorithm trained, e.g. "sb3-td3", "sb3-sac", "sb3-crossq"; provenance.json, with the
+library's version; progress.csv; selection.json) with the library's own policy files,
+policy.zip and best_policy.zip, so that `guidewalk evaluate` and `view` and the experiment's
+table read it as any run. These runs do not resume: a checkpoint would need the replay buffer.
 """
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import time
-from collections.abc import Callable
-from dataclasses import replace
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -35,53 +44,193 @@ from rl.learning.evaluation import (
 )
 from rl.learning.run_dir import RunDir
 
-__all__ = ["sb3_config", "train_sb3_td3"]
+__all__ = [
+    "ALGORITHMS",
+    "SB3Algorithm",
+    "algorithm_of",
+    "sb3_config",
+    "train_sb3",
+    "train_sb3_td3",
+]
 
 
-def sb3_config(config: TrainConfig) -> TrainConfig:
-    """`config` as SB3's TD3 trains it, and as its run's config.json records it: no parent, no
-    mirrored transitions, and SB3 TD3's defaults in guidewalk's terms (twin critics, target
-    noise 0.2, policy delay 2, learning_starts 1000, batch 256, fan-in init, no mirror loss)
-    with Gaussian exploration noise of 0.1 and the configuration's hidden layers."""
-    learner = DDPGConfig.td3(
+@dataclass(frozen=True)
+class SB3Algorithm:
+    """What one Stable-Baselines3 (or sb3-contrib) algorithm brings to `train_sb3`."""
+
+    learner: str
+    """What the run's config.json says as "learner" (`RunDir.learner`)."""
+    title: str
+    """Its name in messages."""
+    module: str
+    """The module that holds the algorithm's class."""
+    name: str
+    """The algorithm's class in `module`."""
+    package: str
+    """The pip package that brings `module`."""
+    settings: Mapping[str, Any]
+    """Its settings in guidewalk's terms (`DDPGConfig`'s fields, as far as they have them),
+    which config.json records: the library's defaults, but where `passed` says otherwise."""
+    passed: tuple[str, ...] = ()
+    """Fields of `settings` given to the algorithm (under the same name) instead of its
+    defaults."""
+    action_noise: bool = False
+    """Gaussian exploration noise of `settings`' gaussian_sigma (TD3's deterministic policy);
+    without it the algorithm explores with its own stochastic policy."""
+
+    def installed(self) -> bool:
+        """Whether `module` can be imported."""
+        return importlib.util.find_spec(self.module.partition(".")[0]) is not None
+
+    def require(self) -> None:
+        """ValueError, in one line naming the pip package, when `module` is missing."""
+        if not self.installed():
+            raise ValueError(f"{self.title} needs {self.package}: pip install {self.package}")
+
+    def load_class(self) -> type:
+        """The algorithm's class (`require` first)."""
+        self.require()
+        return getattr(importlib.import_module(self.module), self.name)
+
+    def version(self) -> str | None:
+        """The installed version of `package`, None when it is missing."""
+        try:
+            return metadata.version(self.package)
+        except metadata.PackageNotFoundError:
+            return None
+
+
+ALGORITHMS: dict[str, SB3Algorithm] = {
+    "td3": SB3Algorithm(
+        learner=RunDir.SB3_LEARNER,
+        title="Stable-Baselines3's TD3",
+        module="stable_baselines3",
+        name="TD3",
+        package="stable-baselines3",
+        # SB3 TD3's defaults (twin critics, target noise 0.2, policy delay 2, lr 1e-3, PyTorch's
+        # fan-in init) and a user's settings for the task: Gaussian noise 0.1, learning_starts
+        # 1000, batch 256
+        settings={
+            "twin_critics": True,
+            "target_policy_noise": 0.2,
+            "policy_delay": 2,
+            "final_init": None,
+            "learning_starts": 1000,
+            "batch_size": 256,
+            "noise": "gaussian",
+            "gaussian_sigma": 0.1,
+        },
+        passed=("learning_starts", "batch_size"),
+        action_noise=True,
+    ),
+    "sac": SB3Algorithm(
+        learner="sb3-sac",
+        title="Stable-Baselines3's SAC",
+        module="stable_baselines3",
+        name="SAC",
+        package="stable-baselines3",
+        # SB3 SAC's defaults: lr 3e-4, batch 256, learning_starts 100, tau 0.005, twin critics,
+        # targets updated every step, no action noise (a squashed Gaussian policy, entropy
+        # coefficient learned towards -dim(action))
+        settings={
+            "twin_critics": True,
+            "final_init": None,
+            "actor_lr": 3e-4,
+            "critic_lr": 3e-4,
+            "learning_starts": 100,
+            "batch_size": 256,
+            "tau": 0.005,
+            "gaussian_sigma": 0.0,
+        },
+    ),
+    "crossq": SB3Algorithm(
+        learner="sb3-crossq",
+        title="sb3-contrib's CrossQ",
+        module="sb3_contrib",
+        name="CrossQ",
+        package="sb3-contrib",
+        # sb3-contrib CrossQ's defaults: SAC without target networks (tau 1), batch
+        # renormalisation in actor and critics, lr 1e-3 (Adam betas 0.5, 0.999), policy delay
+        # 3, batch 256, learning_starts 100, no action noise
+        settings={
+            "twin_critics": True,
+            "final_init": None,
+            "actor_lr": 1e-3,
+            "critic_lr": 1e-3,
+            "learning_starts": 100,
+            "batch_size": 256,
+            "tau": 1.0,
+            "policy_delay": 3,
+            "gaussian_sigma": 0.0,
+        },
+    ),
+}
+"""The algorithms `train_sb3` trains, by the name it takes."""
+
+
+def algorithm_of(learner: str | None) -> SB3Algorithm | None:
+    """The algorithm whose runs say `learner` in config.json; None for guidewalk's own."""
+    return next((a for a in ALGORITHMS.values() if a.learner == learner), None)
+
+
+def _algorithm(name: str) -> SB3Algorithm:
+    if name not in ALGORITHMS:
+        raise ValueError(f"unknown SB3 algorithm {name!r}; choose from {', '.join(ALGORITHMS)}")
+    return ALGORITHMS[name]
+
+
+def sb3_config(config: TrainConfig, algorithm: str = "td3") -> TrainConfig:
+    """`config` as `algorithm` (a key of `ALGORITHMS`) trains it, and as its run's config.json
+    records it: no parent, no mirrored transitions, no mirror loss, the algorithm's settings
+    in guidewalk's terms, and the configuration's hidden layers and torch threads."""
+    learner = DDPGConfig(
+        **_algorithm(algorithm).settings,
         hidden=config.ddpg.hidden,
-        final_init=None,
-        learning_starts=1000,
-        batch_size=256,
-        noise="gaussian",
-        gaussian_sigma=0.1,
         torch_threads=config.ddpg.torch_threads,
     )
     return replace(config, parent="none", mirror=False, ddpg=learner)
 
 
-def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False) -> dict[str, Any]:
-    """Train SB3's TD3 (`sb3_config`) for `config.steps` on `config`'s environment, into the
-    run folder `out`; returns the last evaluation's progress row."""
-    try:
-        from stable_baselines3 import TD3
-        from stable_baselines3.common.callbacks import BaseCallback
-        from stable_baselines3.common.logger import Logger
-        from stable_baselines3.common.noise import NormalActionNoise
-    except ImportError:
-        raise ValueError("SB3's TD3 needs stable-baselines3 (the dev extra)") from None
+def train_sb3(
+    config: TrainConfig, out: str | Path, algorithm: str = "td3", overwrite: bool = False
+) -> dict[str, Any]:
+    """Train `algorithm` (a key of `ALGORITHMS`) for `config.steps` on `config`'s environment,
+    at `sb3_config`'s settings, into the run folder `out`.
+
+    Returns
+    -------
+    dict
+        The last evaluation's progress row.
+
+    Raises
+    ------
+    ValueError
+        When the algorithm's package is missing (before the folder is made).
+    """
+    spec = _algorithm(algorithm)
+    Algorithm = spec.load_class()
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
+    from stable_baselines3.common.noise import NormalActionNoise
+
     from controllers.parent import body_properties
 
-    config = sb3_config(config).resolved()
+    config = sb3_config(config, algorithm).resolved()
     learner = config.ddpg
     run = RunDir.create(out, overwrite)
-    run.write_config({**config.to_dict(), "learner": RunDir.SB3_LEARNER})
-    run.record_session(0)
+    run.write_config({**config.to_dict(), "learner": spec.learner})
+    run.record_session(0, learner_library={spec.package: spec.version()})
     torch.set_num_threads(learner.torch_threads)
     env = make_env(config)
     act_dim = env.action_space.shape[0]
-    sigma = learner.gaussian_sigma * np.ones(act_dim)
-    model = TD3(
+    options: dict[str, Any] = {name: getattr(learner, name) for name in spec.passed}
+    if spec.action_noise:
+        sigma = learner.gaussian_sigma * np.ones(act_dim)
+        options["action_noise"] = NormalActionNoise(np.zeros(act_dim), sigma)
+    model = Algorithm(
         "MlpPolicy",
         env,
-        learning_starts=learner.learning_starts,
-        batch_size=learner.batch_size,
-        action_noise=NormalActionNoise(np.zeros(act_dim), sigma),
+        **options,
         policy_kwargs={"net_arch": list(learner.hidden)},
         seed=config.seed,
         device="cpu",
@@ -134,6 +283,7 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
         return summarise(rollouts, mass, band, duration)
 
     def snapshot() -> dict[str, torch.Tensor]:
+        """The policy's parameters and buffers (CrossQ's batch statistics too)."""
         return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
 
     def again(parameters: dict[str, torch.Tensor]) -> dict[str, Any]:
@@ -155,5 +305,11 @@ def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False)
     return callback.row
 
 
+def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False) -> dict[str, Any]:
+    """`train_sb3` of SB3's TD3."""
+    return train_sb3(config, out, "td3", overwrite)
+
+
 def _act(model: Any) -> Callable[[np.ndarray], np.ndarray]:
+    """The library's deterministic `predict`, which also sets the policy's eval mode."""
     return lambda obs: model.predict(obs, deterministic=True)[0]
