@@ -7,10 +7,11 @@ table gives, per model, the steps until the unassisted policy first walks `thres
 10 s, the seeds whose best policy is in the gait band, and that policy's unassisted figures, as
 median, interquartile range and bootstrap 95 % interval over seeds, with Mann-Whitney U tests of
 p+or against the others; the figure is the median learning curves with bootstrap bands (the
-paper's Fig. 5). `sb3` adds what a user would pick instead as a fifth row: Stable-Baselines3's
-TD3 on Model_or's environment and reward, without a parent (`rl.learning.sb3_baseline`), one
-process or task per seed. `g+or` adds the stepping guide (`rl.learning.guide`): the stepping
-controller's actions blended into the learner's and withdrawn as the pelvis forces are.
+paper's Fig. 5). `sb3`, `sac` and `crossq` add what a user would pick instead as further rows:
+Stable-Baselines3's TD3 and SAC and sb3-contrib's CrossQ on Model_or's environment and reward,
+without a parent (`rl.learning.sb3_baseline`), one process or task per seed. `g+or` adds the
+stepping guide (`rl.learning.guide`): the stepping controller's actions blended into the
+learner's and withdrawn as the pelvis forces are.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from matplotlib.figure import Figure
 from rl.learning.config import TrainConfig
 from rl.learning.evaluation import evaluate_seeds, make_evaluation_env
 from rl.learning.run_dir import RunDir
-from rl.learning.sb3_baseline import sb3_config, train_sb3_td3
+from rl.learning.sb3_baseline import ALGORITHMS, sb3_config, train_sb3
 from rl.learning.seed_stats import bootstrap_median, describe, mann_whitney
 from rl.learning.trainer import train_seeds
 from rl.profiles import profile
@@ -40,6 +41,7 @@ from toolbox.plots import point_markers
 
 __all__ = [
     "BASELINES",
+    "BASELINE_ALGORITHMS",
     "MODELS",
     "PAPER_MODELS",
     "ExperimentJobsError",
@@ -62,7 +64,12 @@ guided by the stepping controller's actions instead of the pelvis forces (`rl.le
 the robots with stepping gains only)."""
 PAPER_MODELS = ("p+or", "or", "p+for", "for")
 """The models an experiment runs unless told which: the paper's four."""
-BASELINES: dict[str, dict[str, str]] = {"sb3": {"parent": "none", "reward": "or"}}
+BASELINE_ALGORITHMS: dict[str, str] = {"sb3": "td3", "sac": "sac", "crossq": "crossq"}
+"""The algorithm (a key of `rl.learning.sb3_baseline.ALGORITHMS`) each of `BASELINES` trains:
+sb3 is Stable-Baselines3's TD3, sac its SAC, crossq sb3-contrib's CrossQ."""
+BASELINES: dict[str, dict[str, str]] = {
+    model: {"parent": "none", "reward": "or"} for model in BASELINE_ALGORITHMS
+}
 """Models of other learners, run on the same environment, reward, budget and evaluation."""
 
 
@@ -88,17 +95,18 @@ def _run_seeds(
     out: str,
     overwrite: bool = False,
     resume: bool = False,
-    sb3: bool = False,
+    algorithm: str | None = None,
 ) -> dict[int, dict[str, Any]]:
     """One job: a model's `seeds` trained in out/seed<S> (guidewalk's learner as one batch,
-    `train_seeds`; with `sb3`, SB3's TD3 one seed after another, and held runs, finished, are
-    not trained again), and each seed's best policy evaluated (its final one where none was
-    kept). Module level, so that process pools and Ray can pickle it."""
-    if not sb3:
+    `train_seeds`; with `algorithm`, that SB3 algorithm's `train_sb3` one seed after another,
+    and held runs, finished, are not trained again), and each seed's best policy evaluated (its
+    final one where none was kept). Module level, so that process pools and Ray can pickle it."""
+    if algorithm is None:
         train_seeds(config, seeds, out, resume=resume, progress=False, overwrite=overwrite)
     elif not resume:
         for seed in seeds:
-            train_sb3_td3(replace(config, seed=seed), RunDir.seed_folder(out, seed), overwrite)
+            folder = RunDir.seed_folder(out, seed)
+            train_sb3(replace(config, seed=seed), folder, algorithm, overwrite)
     evaluation = evaluate_seeds(out, EVALUATION_STARTS, best=True, seeds=seeds)
     return {
         int(seed): {**result, "in_band": float(result.get("in_band", False))}
@@ -125,9 +133,12 @@ class ExperimentJobsError(GuidewalkError):
     """Jobs of an experiment that raised, after the others finished (their runs kept)."""
 
 
-def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> tuple[int, ...]:
+def _held(
+    config: TrainConfig, seeds: Sequence[int], out: Path, learner: str | None = None
+) -> tuple[int, ...]:
     """Those of `seeds` whose runs the folder `out` holds, to continue (the others train
-    afresh); ExperimentResumeError for a held run whose configuration is not `config` with its
+    afresh); ExperimentResumeError for a held run of another learner than `learner` (what
+    config.json says: None for guidewalk's), or whose configuration is not `config` with its
     seed (but for `RESUMABLE` fields)."""
     held = []
     for seed in seeds:
@@ -138,6 +149,11 @@ def _held(config: TrainConfig, seeds: Sequence[int], out: Path) -> tuple[int, ..
             raise ExperimentResumeError(
                 f"{folder.path} holds an unfinished SB3 run, which cannot resume; "
                 "move it away or use --overwrite"
+            )
+        if folder.learner() != learner:
+            raise ExperimentResumeError(
+                f"{folder.path} holds a run of another learner ({folder.learner() or 'guidewalk'}"
+                f", not {learner or 'guidewalk'}); move it away or use --overwrite"
             )
         wanted = replace(config, seed=seed).resolved().to_dict()
         stored = TrainConfig.from_dict(folder.read_config()).to_dict()
@@ -202,20 +218,29 @@ def run_experiment(
     unknown = sorted(set(models) - set(known))
     if unknown:
         raise ValueError(f"unknown model(s) {', '.join(unknown)}; choose from {', '.join(known)}")
+    for model in models:  # a missing library refuses before anything trains
+        if model in BASELINE_ALGORITHMS:
+            algorithm = ALGORITHMS[BASELINE_ALGORITHMS[model]]
+            if not algorithm.installed():
+                raise ValueError(
+                    f"--models {model} trains {algorithm.title}, which needs {algorithm.package}:"
+                    f" pip install {algorithm.package}"
+                )
     make_evaluation_env(base).close()  # a robot that cannot be built fails here, folders unmade
     out = Path(out)
     jobs = []
     for model in models:
         config, folder = replace(base, **known[model]), out / model
-        sb3 = model in BASELINES
-        config = sb3_config(config) if sb3 else config  # what its config.json records
-        together = batch and not sb3  # SB3 trains one learner at a time
+        algorithm = BASELINE_ALGORITHMS.get(model)
+        learner = ALGORITHMS[algorithm].learner if algorithm else None
+        config = sb3_config(config, algorithm) if algorithm else config  # as config.json says
+        together = batch and not algorithm  # SB3 trains one learner at a time
         for group in [tuple(range(seeds))] if together else [(seed,) for seed in range(seeds)]:
-            held = _held(config, group, folder) if resume else ()
+            held = _held(config, group, folder, learner) if resume else ()
             fresh = tuple(seed for seed in group if seed not in held)
             for part, resumed in ((held, True), (fresh, False)):
                 if part:
-                    jobs.append((model, part, config, str(folder), resumed, sb3))
+                    jobs.append((model, part, config, str(folder), resumed, algorithm))
     if not overwrite:  # refuses a folder that holds a run, before anything trains
         RunDir.create_all(
             RunDir.seed_folder(path, seed)
@@ -252,10 +277,10 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
 
     if backend == "local":
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
-            futures = {
-                pool.submit(_run_seeds, config, group, path, overwrite, held, sb3): (model, group)
-                for model, group, config, path, held, sb3 in jobs
-            }
+            futures = {}
+            for model, group, config, path, held, algorithm in jobs:
+                job = (config, group, path, overwrite, held, algorithm)
+                futures[pool.submit(_run_seeds, *job)] = (model, group)
             for future, (model, group) in futures.items():
                 collect(model, group, future.result)
     elif backend == "ray":
@@ -276,8 +301,8 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
         task = ray.remote(_run_seeds)
         refs = {
-            task.remote(config, group, path, overwrite, held, sb3): (model, group)
-            for model, group, config, path, held, sb3 in jobs
+            task.remote(config, group, path, overwrite, held, algorithm): (model, group)
+            for model, group, config, path, held, algorithm in jobs
         }
         for ref, (model, group) in refs.items():
             collect(model, group, functools.partial(ray.get, ref))

@@ -37,8 +37,10 @@ def register(
         "--models",
         default="p+or,or,p+for,for",
         help="comma-separated models to run: the paper's four, g+or guided by the stepping "
-        "controller's actions (robots with stepping gains), and sb3 for Stable-Baselines3's "
-        "TD3 on Model_or's environment and reward without a parent, one seed at a time",
+        "controller's actions (robots with stepping gains), and on Model_or's environment and "
+        "reward without a parent, one seed at a time, sb3 for Stable-Baselines3's TD3, sac for "
+        "its SAC and crossq for sb3-contrib's CrossQ (pip install sb3-contrib), each with its "
+        "library's defaults but the learner's hidden layers",
     )
     option("eval_every").add_to(experiment)
     add_options(experiment)
