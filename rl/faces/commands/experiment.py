@@ -38,8 +38,10 @@ def register(
         default="p+or,or,p+for,for",
         help="comma-separated models to run: the paper's four; on robots with stepping gains, "
         "g+or, the stepping controller cloned and fine-tuned, and gb+or, guided by its actions "
-        "blended into the learner's; and sb3 for Stable-Baselines3's "
-        "TD3 on Model_or's environment and reward without a parent, one seed at a time",
+        "blended into the learner's; and on Model_or's environment and reward without a parent, "
+        "one seed at a time, sb3 for Stable-Baselines3's TD3, sac for its SAC and crossq for "
+        "sb3-contrib's CrossQ (pip install sb3-contrib), each with its library's defaults but "
+        "the learner's hidden layers",
     )
     option("eval_every").add_to(experiment)
     add_options(experiment)
