@@ -17,7 +17,11 @@ from rl.learning.pretrained import SHIPPED_FILES, pretrained, pretrained_names, 
 from rl.learning.run_dir import RunDir
 from rl.learning.trainer import Trainer, train
 
-MEASURED = {"compass/p+or": (6.650, 0), "infant-planar/p+or": (2.935, 0)}
+MEASURED = {
+    "compass/p+or": (6.650, 0),
+    "infant-planar/p+or": (2.935, 0),
+    "infant/g+or": (5.538, 0),
+}
 """Each shipped policy's median distance (m) and falls from 3 starts when it was shipped
 (`evaluate_run(pretrained(name), episodes=3, best=True)`, seed 0)."""
 
