@@ -21,6 +21,7 @@ MEASURED = {
     "compass/p+or": (6.650, 0),
     "infant-planar/p+or": (2.935, 0),
     "infant/g+or": (5.538, 0),
+    "mimo/g+or": (4.700, 0),
 }
 """Each shipped policy's median distance (m) and falls from 3 starts when it was shipped
 (`evaluate_run(pretrained(name), episodes=3, best=True)`, seed 0)."""
@@ -31,7 +32,9 @@ def test_every_shipped_policy_has_measured_figures():
 
 
 @pytest.mark.parametrize("name", sorted(MEASURED))
-def test_a_shipped_policy_walks_as_far_as_measured(name):
+def test_a_shipped_policy_walks_as_far_as_measured(name, request, monkeypatch):
+    if name.startswith("mimo/"):  # MIMo's model is read from its assets (tests/conftest.py)
+        monkeypatch.setenv("MIMO_ASSETS", str(request.getfixturevalue("mimo_assets")))
     result = evaluate_run(pretrained(name), episodes=3, best=True)
     distance, falls = MEASURED[name]
     assert result["distance"] == pytest.approx(distance, rel=0.05)
