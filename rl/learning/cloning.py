@@ -167,7 +167,9 @@ class _Standardised:
     """An `MLP` actor on standardised observations, (obs - mean) / std, the statistics of the
     first labels."""
 
-    def __init__(self, obs: NDArray, hidden: tuple[int, ...], n_out: int, generator) -> None:
+    def __init__(
+        self, obs: NDArray, hidden: tuple[int, ...], n_out: int, generator: torch.Generator
+    ) -> None:
         self.mean = torch.as_tensor(obs.mean(0), dtype=torch.float32)
         # observations that do not vary (a flag that never changed) keep their scale
         self.std = torch.as_tensor(np.maximum(obs.std(0), 1e-3), dtype=torch.float32)
@@ -181,7 +183,12 @@ class _Standardised:
         return (obs - self.mean) / self.std
 
     def fit(
-        self, obs: NDArray, labels: NDArray, config: CloneConfig, epochs: int, generator
+        self,
+        obs: NDArray,
+        labels: NDArray,
+        config: CloneConfig,
+        epochs: int,
+        generator: torch.Generator,
     ) -> float:
         """Adam on the mean squared error over `epochs` passes; returns the error after."""
         net = self.net

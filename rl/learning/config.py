@@ -56,9 +56,9 @@ of `rl.envs.reward_terms` is a gait term, added by the profile or the run."""
 
 
 PARENTS = ("tuned", "none", "stepping")
+"""The parent's kinds of help (`TrainConfig.parent`)."""
 TEACHER = "stepping"
 """`TrainConfig.init` that starts a run from the robot's stepping controller, cloned."""
-"""The parent's kinds of help (`TrainConfig.parent`)."""
 
 
 def reward_weights(
