@@ -21,7 +21,7 @@ import numpy as np
 from rl.learning.config import TrainConfig
 from rl.learning.evaluation import evaluate_run
 from rl.learning.run_dir import RunDir
-from rl.learning.sb3_baseline import train_sb3_td3
+from rl.learning.sb3_baseline import train_sb3
 from rl.learning.trainer import Trainer
 
 __all__ = ["benchmark_learning"]
@@ -91,7 +91,7 @@ def _ours(config: TrainConfig) -> dict[str, Any]:
 
 def _sb3_td3(config: TrainConfig) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as folder:
-        train_sb3_td3(replace(config, eval_episodes=SELECTION_STARTS), folder)
+        train_sb3(replace(config, eval_episodes=SELECTION_STARTS), folder, "td3")
         return _final(config, folder)
 
 

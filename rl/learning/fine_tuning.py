@@ -98,12 +98,13 @@ def start_from(agent: DDPG, source: InitSource, robot: str) -> None:
 
 
 def set_actor(agent: DDPG, actor: dict) -> None:
-    """Set `agent`'s actor and its target to the state dict `actor`, and make it the prior
-    that the learner's `prior_loss` pulls towards."""
+    """Set `agent`'s actor and its target to the state dict `actor`, and, where its learner
+    has a `prior_loss`, make it the prior that the loss pulls towards."""
     # load_state_dict copies into the parameters in place: those of a batch's stacks stay so
     agent.actor.load_state_dict(actor)
     agent.actor_target.load_state_dict(actor)
-    agent.set_prior(actor)
+    if agent.config.prior_loss:  # no copy to keep in every checkpoint where nothing pulls
+        agent.set_prior(actor)
 
 
 def _shape(shape: tuple[int, tuple[int, ...], int]) -> str:

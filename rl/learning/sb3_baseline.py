@@ -50,7 +50,6 @@ __all__ = [
     "algorithm_of",
     "sb3_config",
     "train_sb3",
-    "train_sb3_td3",
 ]
 
 
@@ -303,11 +302,6 @@ def train_sb3(
         env.close()
         evaluation_env.close()
     return callback.row
-
-
-def train_sb3_td3(config: TrainConfig, out: str | Path, overwrite: bool = False) -> dict[str, Any]:
-    """`train_sb3` of SB3's TD3."""
-    return train_sb3(config, out, "td3", overwrite)
 
 
 def _act(model: Any) -> Callable[[np.ndarray], np.ndarray]:
