@@ -268,7 +268,7 @@ def _tilt(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
     """The rotation vector (world frame) that takes world z to the body's z axis: the pelvis's
     lean, with no yaw component."""
     up = rotation[:, 2]
-    axis = np.cross((0.0, 0.0, 1.0), up)
+    axis = np.array((-up[1], up[0], 0.0))  # z x up: np.cross costs 20 times as much
     sine = np.linalg.norm(axis)
     if sine < 1e-12:
         return np.zeros(3)

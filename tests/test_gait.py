@@ -18,6 +18,7 @@ from rl.learning.evaluation import (
     MIN_SWING,
     Rollout,
     band_verdict,
+    episode_return,
     evaluate_policy,
     gait_figures,
     selection_rank,
@@ -223,6 +224,15 @@ def test_a_rollout_accounts_for_its_return_term_by_term():
     assert fall.reward_terms["alive"] == pytest.approx(0.1 * (steps - 1))  # not on the fall
     rates = gait_figures(fall, mass=10.9, leg_length=0.329)["reward_rates"]
     assert rates["fall"] == pytest.approx(-10.0 / fall.duration)
+
+
+def test_a_trials_return_is_the_rollouts_own():
+    # the curriculum's trials take episode_return for rollout's: the same episode, bit for bit
+    env = gym.make("guidewalk/InfantPlanar-v0", reset_noise_scale=0.02)
+    policy = lambda obs: np.tanh(obs[:6])  # noqa: E731 - some motion, the same from each start
+    for seed in (3, 4):
+        (full,) = evaluate_policy(env, policy, 1, seed=seed)
+        assert episode_return(env, policy, seed) == full.episode_return != 0.0
 
 
 def test_a_dropped_infant_lands_on_both_feet_at_once():

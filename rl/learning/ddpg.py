@@ -364,16 +364,21 @@ class MLP(nn.Module):
         self.layers.append(_linear(widths[-2], n_out, generator, final_init))
 
     def forward(self, x: Tensor, extra: Tensor | None = None) -> Tensor:
+        last = len(self.layers) - 1
         for i, layer in enumerate(self.layers):
             if i == self.join and self.n_extra:
                 x = torch.cat((x, extra), dim=-1)
-            x = layer(x) if i == len(self.layers) - 1 else torch.relu(layer(x))
+            # F.linear is nn.Linear's forward, without a module call's hooks around it
+            x = F.linear(x, layer.weight, layer.bias)
+            if i < last:
+                x = torch.relu(x)
         return torch.tanh(x) if self.tanh else x
 
     @torch.no_grad()
     def on_array(self, x: ArrayLike) -> NDArray[np.float32]:
-        """`forward` of one input or a batch given as an array, without autograd."""
-        return self(torch.as_tensor(x, dtype=torch.float32)).numpy()
+        """`forward` of one input or a batch given as an array, without autograd (or module
+        hooks: evaluation calls it every control step)."""
+        return self.forward(torch.as_tensor(x, dtype=torch.float32)).numpy()
 
 
 Callback = Callable[["DDPG", dict[str, Any]], bool | None]

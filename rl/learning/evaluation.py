@@ -61,6 +61,7 @@ __all__ = [
     "Policy",
     "Rollout",
     "band_verdict",
+    "episode_return",
     "evaluate_policy",
     "evaluate_run",
     "evaluate_seeds",
@@ -189,6 +190,18 @@ def rollout(
     result.upright = upright / steps
     result.reward_terms = terms
     return result
+
+
+def episode_return(env: gym.Env, policy: Policy, seed: int | None = None) -> float:
+    """The return of one episode of `policy` in `env`, as `rollout` gives it, without the
+    figures `rollout` records on the way (a curriculum's trial needs no more)."""
+    obs, _ = env.reset(seed=seed)
+    total, done = 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, _ = env.step(policy(obs))
+        total += float(reward)
+        done = terminated or truncated
+    return total
 
 
 def evaluate_policy(

@@ -43,7 +43,9 @@ from rl.learning.config import TEACHER, TrainConfig, env_description, make_env
 from rl.learning.ddpg import DDPG, DDPGBatch
 from rl.learning.evaluation import (
     Candidates,
+    Policy,
     Rollout,
+    episode_return,
     evaluate_policy,
     make_evaluation_env,
     progress_columns,
@@ -290,7 +292,18 @@ class Trainer:
         environment, unassisted unless `assistance` (an x) is given, from the iterations'
         starts unless `seed` gives others."""
         c = self.config
-        agent = agent or self.agent
+        rollouts: list[Rollout] = evaluate_policy(
+            self.eval_env,
+            self._evaluation_policy(assistance, agent or self.agent),
+            episodes or c.eval_episodes,
+            seed=c.seed + 10_000 if seed is None else seed,
+        )
+        band = c.profile().gait_band
+        return summarise(rollouts, self.mass, band, self.eval_env.unwrapped.episode_duration)
+
+    def _evaluation_policy(self, assistance: np.ndarray | None, agent: DDPG) -> Policy:
+        """`agent`'s deterministic policy on the evaluation environment, which this sets to
+        the help at `assistance` (an x), or none."""
         env = self.eval_env.unwrapped
         if assistance is not None and self.parent is not None:
             helper = copy.deepcopy(self.parent)  # its own state, beside the training env's
@@ -298,27 +311,20 @@ class Trainer:
             env.set_assistance(helper)
         else:
             env.set_assistance(None)
-        guide = None
-        if assistance is not None and self.guide is not None:  # a curriculum's trial
-            guide = SteppingGuide(self.eval_env, guide_share(assistance, c.x0))
-
-        def policy(obs: np.ndarray) -> np.ndarray:
-            action = agent.predict(obs)[0]
-            return action if guide is None else guide.blend(obs, action)
-
-        rollouts: list[Rollout] = evaluate_policy(
-            self.eval_env,
-            policy,
-            episodes or c.eval_episodes,
-            seed=c.seed + 10_000 if seed is None else seed,
-        )
-        band = c.profile().gait_band
-        return summarise(rollouts, self.mass, band, self.eval_env.unwrapped.episode_duration)
+        if assistance is None or self.guide is None:
+            return lambda obs: agent.predict(obs)[0]
+        guide = SteppingGuide(self.eval_env, guide_share(assistance, self.config.x0))
+        return lambda obs: guide.blend(obs, agent.predict(obs)[0])
 
     def _trial(self, x: np.ndarray) -> float:
-        """The curriculum's evaluate(x): mean return of rollouts at assistance x."""
+        """The curriculum's evaluate(x): the median return of `trial_episodes` rollouts at
+        assistance x, from the iterations' evaluation starts (returns alone: a trial needs
+        none of the gait's figures)."""
+        c = self.config
         with self.timings.part("evaluation"):
-            return float(self.evaluate(x, self.config.trial_episodes)["return"])
+            policy = self._evaluation_policy(x, self.agent)
+            seeds = range(c.seed + 10_000, c.seed + 10_000 + c.trial_episodes)
+            return float(np.median([episode_return(self.eval_env, policy, s) for s in seeds]))
 
     # -- files -------------------------------------------------------------------------------
 
