@@ -4,11 +4,15 @@ are measured by the bench, not asserted here)."""
 import json
 
 import pytest
+import torch
 
 import guidewalk
-from rl.faces.bench_trainer import SHARES
+from rl.faces.bench_trainer import SHARES, _learner
 from rl.learning import timings as timings_module
+from rl.learning.config import TrainConfig
+from rl.learning.ddpg import DDPGConfig
 from rl.learning.timings import PARTS, Timings
+from rl.learning.trainer import Trainer
 
 CHEAP = ["--schedule", "linear", "--select-top", "0", "--net", "16,16"]
 """No curriculum trials nor final selection: a few hundred steps take seconds."""
@@ -59,3 +63,20 @@ def test_bench_trainer_table_names_every_share(capsys):
     assert guidewalk.main(argv) == 0
     table = capsys.readouterr().out
     assert all(f"\n{name} " in table for name in SHARES) and "ratio" in table
+
+
+def test_the_bare_learner_starts_from_the_trainers_agent(tmp_path):
+    # so that with --init both walk from the first step, their episodes as long
+    config = TrainConfig(
+        robot="compass", steps=40, schedule="linear", ddpg=DDPGConfig(hidden=(16, 16))
+    )
+    trainer = Trainer(config, tmp_path / "run")
+    with torch.no_grad():
+        for p in trainer.agent.actor.parameters():
+            p.fill_(0.25)
+    (agent,) = _learner([trainer]).agents
+    assert agent.seed == trainer.config.seed and agent.config == trainer.config.ddpg
+    ours, theirs = agent.state_dict(include_buffer=False), trainer.agent.state_dict(False)
+    for name in ("actor", "critic", "actor_target"):
+        assert all(torch.equal(ours[name][k], theirs[name][k]) for k in theirs[name])
+    assert all(torch.equal(p, torch.full_like(p, 0.25)) for p in agent.actor.parameters())

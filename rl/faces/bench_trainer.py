@@ -7,7 +7,8 @@ parts timed by `rl.learning.timings`.
 Beside it, in the same process, the bare learner (`DDPG.learn`, what `bench train` times) of
 the same settings learns on the same environment and reward, unassisted, for the same steps:
 half before the trainer and half after, so that a drift of the machine's speed falls on both.
-Building the trainer (tuning the parent) counts in neither.
+Building the trainer (tuning the parent) counts in neither. With `init` (`--init`), both start
+from that policy, so that their episodes are as long as it walks.
 
 A run evaluates every `eval_every` steps, checkpoints every `checkpoint_every` (by default 5000
 and 20000) and ends with one final selection, once in `TrainConfig`'s default 100000 steps.
@@ -23,7 +24,7 @@ from __future__ import annotations
 
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import fields, replace
 from typing import Any
 
@@ -50,14 +51,14 @@ def benchmark_trainer(config: TrainConfig, seeds: int = 1) -> dict[str, Any]:
     scale = min(1.0, steps / config.checkpoint_every)
     every = {name: max(1, round(n * scale)) for name, n in given.items()}
     config = replace(config, **every).resolved()
-    learner = _learner(config, seeds)
-    learner_seconds = _timed(learner.learn, steps // 2)
     timings = Timings()
     with tempfile.TemporaryDirectory() as folder:
         trainers = [
             Trainer(replace(config, seed=seed), RunDir.seed_folder(folder, seed))
             for seed in range(seeds)
         ]
+        learner = _learner(trainers)
+        learner_seconds = _timed(learner.learn, steps // 2)
         trainer_seconds = _timed(run_batch, trainers, False, timings)
     learner_seconds += _timed(learner.learn, steps - steps // 2)
     held = {name: timings.calls[name] / seeds for name in ("iteration", "checkpoint")}
@@ -89,10 +90,15 @@ def benchmark_trainer(config: TrainConfig, seeds: int = 1) -> dict[str, Any]:
     }
 
 
-def _learner(config: TrainConfig, seeds: int) -> DDPGBatch:
-    """The bare learners of `config`'s settings, seeds 0..seeds-1, each on its own
-    unassisted environment of the run's reward."""
-    return DDPGBatch([DDPG(make_env(config), config.ddpg, seed) for seed in range(seeds)])
+def _learner(trainers: Sequence[Trainer]) -> DDPGBatch:
+    """The bare learners of the trainers' settings, each on its own unassisted environment of
+    the run's reward, from its trainer's agent as built (the policy `--init` names, if any)."""
+    agents = []
+    for t in trainers:
+        agent = DDPG(make_env(t.config), t.config.ddpg, t.config.seed)
+        agent.load_state_dict(t.agent.state_dict(include_buffer=False))
+        agents.append(agent)
+    return DDPGBatch(agents)
 
 
 def _timed(function: Callable[..., object], *args: Any) -> float:

@@ -338,6 +338,9 @@ class KernelSteps:
         self._noise_rows = list(self._target_policy_noise)
         self._obs = torch.zeros(k, obs_dim)
         self._obs_rows = self._obs.numpy()  # numpy's row assignment casts and is fast
+        self._priors: list[int] = []
+        """The ids of the priors that `_prior_batch` stacks."""
+        self._prior_batch: FixedBatchPass | None = None
         for i, agent in enumerate(agents):
             agent.index, agent._kernels = i, self
 
@@ -446,11 +449,20 @@ class KernelSteps:
         """Add the gradients of the prior's pull, w mean|Q| mean |mu(s) - mu_0(s)|^2
         (`DDPGConfig.prior_loss`), to dq_da (through `actions` = mu(obs)); returns it per
         agent."""
-        prior = torch.stack([agent.prior(obs[i]) for i, agent in enumerate(self.agents)])
-        diff = actions - prior
+        diff = actions - self._prior_pass().forward(obs)
         weight = self.config.prior_loss * values.abs().mean((1, 2), keepdim=True)
         dq_da.add_(diff * weight * (2.0 / self.config.batch_size))
         return weight[:, 0, 0] * diff.square().sum(2).mean(1)
+
+    def _prior_pass(self) -> FixedBatchPass:
+        """The forward pass of the agents' stacked priors, built again when an agent's prior
+        is another object (`DDPG.set_prior` makes a new one)."""
+        priors = [agent.prior for agent in self.agents]
+        ids = [id(prior) for prior in priors]
+        if self._priors != ids:
+            self._priors = ids
+            self._prior_batch = FixedBatchPass(stack_mlps(priors), self.config.batch_size)
+        return self._prior_batch
 
     def _mirror_backward(self, obs: Tensor, actions: Tensor, dq_da: Tensor) -> Tensor:
         """The actor's gradients of -mean Q (dq_da, through `actions` = mu(obs)) plus those of

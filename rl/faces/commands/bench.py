@@ -20,7 +20,7 @@ __all__ = ["register"]
 _OWN_OPTIONS = tuple(option(name) for name in ("robot", "steps", "reward", "parent"))
 """The options of `bench learn` that set its runs' configuration, besides the shared ones."""
 _TRAINER_OPTIONS = tuple(
-    option(name) for name in ("robot", "reward", "parent", "eval_every", "checkpoint_every")
+    option(name) for name in ("robot", "reward", "parent", "init", "eval_every", "checkpoint_every")
 )
 """The options of `bench trainer` that set its runs' configuration, besides the shared ones."""
 
@@ -72,7 +72,8 @@ def register(
         "trainer's time goes",
         description="Train as `train --robot R --steps N` would (the profile's parent, mirrored "
         "transitions, evaluations, checkpoints, best-policy selection), seeds 0..K-1 in one "
-        "batch, and the bare learner of the same settings on the same environment beside it. "
+        "batch, and the bare learner of the same settings on the same environment beside it, "
+        "both from --init's policy if given (for episodes as long as a walking policy's). "
         "Prints the trainer's time in shares (update, env step with parent and reward, "
         "evaluation, checkpoint, other) and its steps/s against the learner's. Below "
         "--checkpoint-every steps, the evaluation and checkpoint intervals are scaled by "
