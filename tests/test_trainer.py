@@ -76,6 +76,35 @@ def test_resumed_run_equals_uninterrupted(tmp_path, robot):
     assert rows(halves / "progress.csv") == rows(whole / "progress.csv")
 
 
+def test_evaluations_in_a_process_of_their_own_write_the_same_run(tmp_path):
+    # an infant that stands (its actor held at the servos' rest: the best policy and
+    # the candidates are kept), the curriculum's trials in the training process between
+    config = tiny(
+        600,
+        robot="infant",
+        schedule="curriculum",
+        warmup_steps=300,
+        eval_episodes=2,
+        select_top=2,
+        select_starts=2,
+        ddpg=replace(SMALL, actor_start=10**6),
+    )
+    runs = {"here": False, "aside": True}
+    for name, eval_process in runs.items():
+        trainer = Trainer(config, tmp_path / name)
+        with torch.no_grad():
+            trainer.agent.actor.layers[-1].weight.zero_()
+            trainer.agent.actor.layers[-1].bias.zero_()
+        trainer.run(progress=False, eval_process=eval_process)
+    here, aside = tmp_path / "here", tmp_path / "aside"
+    assert rows(aside / "progress.csv") == rows(here / "progress.csv")
+    assert {path.name for path in here.iterdir()} == {path.name for path in aside.iterdir()}
+    for name in ("best_policy.pt", "selection.json", "schedule_log.json", "policy.pt"):
+        assert (aside / name).read_bytes() == (here / name).read_bytes(), name
+    kept = [torch.load(run / CHECKPOINT, weights_only=True)["candidates"] for run in (here, aside)]
+    assert [c["step"] for c in kept[0]] == [c["step"] for c in kept[1]] == [600, 300]
+
+
 def test_checkpoint_holds_only_tensors_and_plain_data(finished):
     state = torch.load(finished / CHECKPOINT, weights_only=True)  # runs no pickled code
     assert state["format"] == 3 and state["counters"]["step"] == 1200

@@ -8,7 +8,9 @@ Beside it, in the same process, the bare learner (`DDPG.learn`, what `bench trai
 the same settings learns on the same environment and reward, unassisted, for the same steps:
 half before the trainer and half after, so that a drift of the machine's speed falls on both.
 Building the trainer (tuning the parent) counts in neither. With `init` (`--init`), both start
-from that policy, so that their episodes are as long as it walks.
+from that policy, so that their episodes are as long as it walks. With `--eval-process` the
+trainer's evaluations run in a process of their own; the evaluation share is then the time the
+trainer waited for them.
 
 A run evaluates every `eval_every` steps, checkpoints every `checkpoint_every` (by default 5000
 and 20000) and ends with one final selection, once in `TrainConfig`'s default 100000 steps.
@@ -41,9 +43,12 @@ _DEFAULT_STEPS = next(f.default for f in fields(TrainConfig) if f.name == "steps
 """A run's length by default, in which it selects its best policy once."""
 
 
-def benchmark_trainer(config: TrainConfig, seeds: int = 1) -> dict[str, Any]:
+def benchmark_trainer(
+    config: TrainConfig, seeds: int = 1, eval_process: bool = False
+) -> dict[str, Any]:
     """The trainer's and the bare learner's steps/s for `config` (aggregate over `seeds`),
-    their ratio, and the trainer's time in shares (module docstring)."""
+    their ratio, and the trainer's time in shares (module docstring); `eval_process` as
+    `run_batch` takes it."""
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, got {seeds}")
     steps = config.steps
@@ -59,7 +64,7 @@ def benchmark_trainer(config: TrainConfig, seeds: int = 1) -> dict[str, Any]:
         ]
         learner = _learner(trainers)
         learner_seconds = _timed(learner.learn, steps // 2)
-        trainer_seconds = _timed(run_batch, trainers, False, timings)
+        trainer_seconds = _timed(run_batch, trainers, False, timings, eval_process)
     learner_seconds += _timed(learner.learn, steps - steps // 2)
     held = {name: timings.calls[name] / seeds for name in ("iteration", "checkpoint")}
     weights = {
@@ -75,6 +80,7 @@ def benchmark_trainer(config: TrainConfig, seeds: int = 1) -> dict[str, Any]:
         "robot": config.robot,
         "seeds": seeds,
         "steps": steps,
+        "eval_process": eval_process,
         "intervals": {
             **every,
             "scaled_by": scale,

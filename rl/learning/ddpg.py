@@ -696,12 +696,16 @@ class DDPG:
     def save(self, path: str | Path, include_buffer: bool = False) -> None:
         """Write config, space sizes and `state_dict(include_buffer)` with torch.save (the
         buffer is left out by default: at 1e6 transitions it is large)."""
+        self.save_state(path, self.state_dict(include_buffer))
+
+    def save_state(self, path: str | Path, state: dict[str, Any]) -> None:
+        """Write `state`, a `state_dict` this agent took earlier, as `save` would have then."""
         torch.save(
             {
                 "config": asdict(self.config),
                 "dims": (self.obs_dim, self.act_dim),
                 "seed": self.seed,
-                "state": self.state_dict(include_buffer),
+                "state": state,
             },
             path,
         )

@@ -61,10 +61,12 @@ __all__ = [
     "Policy",
     "Rollout",
     "band_verdict",
+    "body_mass",
     "episode_return",
     "evaluate_policy",
     "evaluate_run",
     "evaluate_seeds",
+    "evaluation_summary",
     "gait_figures",
     "progress_columns",
     "rollout",
@@ -488,9 +490,10 @@ def evaluate_run(
     agent, config = RunDir(out).load_policy(best=best)
     env = make_evaluation_env(config)
     try:
-        rollouts = evaluate_policy(env, lambda obs: agent.predict(obs)[0], episodes, seed, push)
-        mass = body_properties(config.robot, env_description(env)).mass
-        duration = env.unwrapped.episode_duration
+        policy = lambda obs: agent.predict(obs)[0]  # noqa: E731
+        summary = evaluation_summary(
+            config, env, policy, episodes, seed, body_mass(config, env), push
+        )
     finally:
         env.close()
     return {
@@ -500,8 +503,29 @@ def evaluate_run(
         "parent": config.parent,
         "policy": RunDir(out).policy_path(best).name,
         "push": push,
-        **summarise(rollouts, mass, config.profile().gait_band, duration),
+        **summary,
     }
+
+
+def evaluation_summary(
+    config: TrainConfig,
+    env: gym.Env,
+    policy: Policy,
+    episodes: int,
+    seed: int,
+    mass: float,
+    push: float = 0.0,
+) -> dict[str, Any]:
+    """`summarise` of `evaluate_policy`'s rollouts of `policy` on `env`, a run's evaluation
+    environment, against the robot's gait band: what a run's evaluations record."""
+    rollouts = evaluate_policy(env, policy, episodes, seed, push)
+    band = config.profile().gait_band
+    return summarise(rollouts, mass, band, env.unwrapped.episode_duration)
+
+
+def body_mass(config: TrainConfig, env: gym.Env) -> float:
+    """The mass (kg) of the body `env` simulates, for the cost of transport."""
+    return body_properties(config.robot, env_description(env)).mass
 
 
 SEED_FIGURES = ("success_rate", "falls", *MEDIANS)

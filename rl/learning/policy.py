@@ -85,7 +85,11 @@ class Policy:
     @classmethod
     def load(cls, path: str | Path) -> Policy:
         """The policy of a learner's or a policy's file (see the module docstring)."""
-        networks = read_networks(path)
+        return cls.of(read_networks(path))
+
+    @classmethod
+    def of(cls, networks: Networks) -> Policy:
+        """The policy of `networks`' actor."""
         # the weights are overwritten at once: any generator will do for the skeleton
         actor = MLP(
             networks.obs_dim, networks.hidden, networks.act_dim, torch.Generator(), tanh=True

@@ -12,7 +12,8 @@ each second goes to the innermost part that holds it.
 |              | mirror image), the gradient steps                                          |
 | `env`        | `env.step` (the parent's forces and the reward inside it), the stepping    |
 |              | guide's controller (`rl.learning.guide`) and the resets                    |
-| `evaluation` | the unassisted evaluation after each iteration and the curriculum's trials |
+| `evaluation` | the unassisted evaluation after each iteration (in a process of its own: |
+|              | the wait for its result) and the curriculum's trials                       |
 | `iteration`  | the rest of an iteration's end: schedule, progress row, TensorBoard, the   |
 |              | best policy's file, the candidates' copies                                 |
 | `checkpoint` | writing checkpoints                                                        |

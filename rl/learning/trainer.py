@@ -8,7 +8,10 @@ tensors and plain data (`rl.learning.run_dir`): the agent with its generators an
 buffer (each checkpoint writes the transitions added since the last, `rl.learning.replay_log`),
 the schedule, the training environment mid-episode (MuJoCo's own state, `WalkerEnv.
 episode_state`), counters; so `resume` continues exactly where it stopped: with the same seed, a
-resumed run's learning curve equals an uninterrupted one on CPU.
+resumed run's learning curve equals an uninterrupted one on CPU. Nothing in training waits
+for an evaluation's result, so `eval_process` (`guidewalk train --eval-process`) has them
+computed in a process of their own (`rl.learning.evaluation_process`) and records each when it
+is in: the same files, and a lone seed's run about a tenth faster.
 
 `run_batch` trains several runs together, one seed each (`train_seeds`, `guidewalk train
 --seeds`): their agents form one `DDPGBatch`, their environments are stepped in turn, and each
@@ -24,6 +27,7 @@ import json
 import re
 import time
 import warnings
+from collections import deque
 from collections.abc import Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, wait
 from dataclasses import replace
@@ -44,14 +48,14 @@ from rl.learning.ddpg import DDPG, DDPGBatch
 from rl.learning.evaluation import (
     Candidates,
     Policy,
-    Rollout,
+    body_mass,
     episode_return,
-    evaluate_policy,
+    evaluation_summary,
     make_evaluation_env,
     progress_columns,
     selection_rank,
-    summarise,
 )
+from rl.learning.evaluation_process import EvaluationProcess
 from rl.learning.fine_tuning import InitMismatchError, find_init, set_actor, start_from
 from rl.learning.guide import SteppingGuide, guide_share
 from rl.learning.provenance import MixedRunWarning
@@ -92,7 +96,7 @@ class Trainer:
             RunDir.refuse_runs([out], overwrite)
         self.config = c = config.resolved()
         self.eval_env = make_evaluation_env(c)
-        self.mass = body_properties(c.robot, env_description(self.eval_env)).mass
+        self.mass = body_mass(c, self.eval_env)
         self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
         self.env = make_env(c, self.parent)
         self.guide = SteppingGuide(self.env) if c.parent == "stepping" else None
@@ -129,6 +133,14 @@ class Trainer:
         self.iteration_returns: list[float] = []
         self.timings = Timings()
         """Where the run's time goes; `run_batch` gives the runs of a batch one to share."""
+        self.evaluator: EvaluationProcess | None = None
+        """The process evaluating the iterations' policies, or None to evaluate them here
+        (`run_batch`'s `eval_process`)."""
+        self._evaluations: deque[
+            tuple[int, dict[str, Any] | Future, dict[str, Any], dict[str, Any] | None]
+        ] = deque()
+        """The iterations whose evaluations are not yet recorded: (step, the evaluation or its
+        future, the rest of the progress row, the agent's state then or None for now)."""
         self._writer = None
 
     # -- construction ------------------------------------------------------------------------
@@ -186,9 +198,9 @@ class Trainer:
 
     # -- training ----------------------------------------------------------------------------
 
-    def run(self, progress: bool = True) -> dict[str, Any]:
+    def run(self, progress: bool = True, eval_process: bool = False) -> dict[str, Any]:
         """Train to `config.steps`; returns the last evaluation (`run_batch` of this run)."""
-        return run_batch([self], progress)[0]
+        return run_batch([self], progress, eval_process=eval_process)[0]
 
     def _record(self, action: np.ndarray) -> bool:
         """Step the environment with `action` and store the transition (and its mirror image);
@@ -218,16 +230,23 @@ class Trainer:
             self.obs = next_obs
         return not refilling
 
-    def _end_iteration(self, steps_per_s: float) -> dict[str, Any]:
+    def _end_iteration(self, steps_per_s: float) -> None:
+        """Evaluate the policy (or have `evaluator` do so), let the schedule decide the next
+        help, and record the evaluation, or leave it to `record_evaluations` when it is in."""
+        c = self.config
         with self.timings.part("evaluation"):
-            evaluation = self.evaluate(assistance=None)
+            if self.evaluator is None:
+                evaluation: dict[str, Any] | Future = self.evaluate(assistance=None)
+                state = None
+            else:  # the policy as it is now, for the best policy's file and the candidates
+                state = self.agent.state_dict(include_buffer=False)
+                evaluation = self.evaluator.submit(state["actor"], c.eval_episodes, c.seed + 10_000)
         train_return = (
             float(np.mean(self.iteration_returns))
             if self.iteration_returns
             else self.episode_return
         )
         self.iteration_returns = []
-        c = self.config
         warming_up = c.schedule == "curriculum" and self.step < c.warmup_steps
         if not warming_up:
             self._apply(
@@ -241,8 +260,6 @@ class Trainer:
             self.agent.buffer.clear()
             self.buffer_emptied = True
         row = {
-            "step": self.step,
-            **progress_columns(evaluation),
             "assistance": float(np.linalg.norm(x)),
             "x": " ".join(f"{v:.6g}" for v in x),
             "train_return": train_return,
@@ -252,13 +269,47 @@ class Trainer:
         }
         if self.guide is not None:
             row["guide_share"] = self.guide.share
+        self.run_dir.write_schedule_log(record.to_dict() for record in self.schedule.log)
+        self._evaluations.append((self.step, evaluation, row, state))
+
+    def record_evaluations(self, wait: bool) -> dict[str, Any] | None:
+        """Record the iterations' evaluations that are in, in order (all of them, waiting for
+        each, if `wait`): each one's progress row, the best policy's file, the candidates.
+        Returns the last row recorded, None if none was."""
+        row = None
+        while self._evaluations:
+            step, evaluation, rest, state = self._evaluations[0]
+            if isinstance(evaluation, Future):
+                if not (wait or evaluation.done()):
+                    break
+                with self.timings.part("evaluation"):
+                    evaluation = evaluation.result()
+            self._evaluations.popleft()
+            row = self._record_evaluation(step, evaluation, rest, state)
+        return row
+
+    def _record_evaluation(
+        self,
+        step: int,
+        evaluation: dict[str, Any],
+        rest: dict[str, Any],
+        state: dict[str, Any] | None,
+    ) -> dict[str, Any]:
+        """The progress row of the iteration ending at `step`, of its evaluation and the rest
+        of its columns, written; the policy (the agent now, or as it was then: `state`) kept
+        as the best and as a candidate if it is among them."""
+        row = {"step": step, **progress_columns(evaluation), **rest}
         rank = selection_rank(evaluation)
         if rank > self.best:
             self.best = rank
-            self.agent.save(self.run_dir.policy_path(best=True))
-        self.candidates.offer(rank, self.step, lambda: self.agent.state_dict(include_buffer=False))
+            path = self.run_dir.policy_path(best=True)
+            if state is None:
+                self.agent.save(path)
+            else:
+                self.agent.save_state(path, state)
+        now = lambda: self.agent.state_dict(include_buffer=False)  # noqa: E731
+        self.candidates.offer(rank, step, now if state is None else lambda: state)
         self.run_dir.append_progress(row)
-        self.run_dir.write_schedule_log(record.to_dict() for record in self.schedule.log)
         self._log_scalars(row)
         return row
 
@@ -292,14 +343,14 @@ class Trainer:
         environment, unassisted unless `assistance` (an x) is given, from the iterations'
         starts unless `seed` gives others."""
         c = self.config
-        rollouts: list[Rollout] = evaluate_policy(
+        return evaluation_summary(
+            c,
             self.eval_env,
             self._evaluation_policy(assistance, agent or self.agent),
             episodes or c.eval_episodes,
-            seed=c.seed + 10_000 if seed is None else seed,
+            c.seed + 10_000 if seed is None else seed,
+            self.mass,
         )
-        band = c.profile().gait_band
-        return summarise(rollouts, self.mass, band, self.eval_env.unwrapped.episode_duration)
 
     def _evaluation_policy(self, assistance: np.ndarray | None, agent: DDPG) -> Policy:
         """`agent`'s deterministic policy on the evaluation environment, which this sets to
@@ -423,17 +474,35 @@ def parent_system(config: TrainConfig, env: gym.Env) -> ParentSystem:
 
 
 def run_batch(
-    trainers: Sequence[Trainer], progress: bool = True, timings: Timings | None = None
+    trainers: Sequence[Trainer],
+    progress: bool = True,
+    timings: Timings | None = None,
+    eval_process: bool = False,
 ) -> list[dict[str, Any]]:
     """Train `trainers` (runs of one learner config, e.g. seeds) to their `config.steps`
     together: their agents as one `DDPGBatch`, their environments stepped in turn. Each run's
     iterations, evaluations, schedule, files and checkpoints are its own, as alone; only the
     timing columns see the batch, and `timings` (by default a new one), which the runs share
-    since their updates are one. Returns each run's last evaluation ({} if it had no steps
-    left)."""
+    since their updates are one. With `eval_process`, each run's evaluations go to a process
+    of its own (`rl.learning.evaluation_process`), for a core the batch leaves free: the
+    same files, sooner. Returns each run's last evaluation ({} if it had no steps left)."""
     timings = Timings() if timings is None else timings
     for t in trainers:
         t.timings = timings
+        t.evaluator = EvaluationProcess(t.config) if eval_process else None
+    try:
+        return _train_batch(trainers, progress, timings)
+    finally:
+        for t in trainers:
+            if t.evaluator is not None:
+                t.evaluator.close()
+                t.evaluator = None
+
+
+def _train_batch(
+    trainers: Sequence[Trainer], progress: bool, timings: Timings
+) -> list[dict[str, Any]]:
+    """`run_batch`'s training, its runs' evaluators in place."""
     learner = DDPGBatch([t.agent for t in trainers])
     settled = [
         t.step >= t.config.steps and (t.run_dir / RunDir.SELECTION).exists() for t in trainers
@@ -486,16 +555,21 @@ def run_batch(
                     continue
                 iteration[i] = None
                 t.wall_time += now - started
-                with timings.part("iteration"):
-                    last[i] = row = t._end_iteration((t.step - begin) / (now - started))
-                seed = {} if len(trainers) == 1 else {"seed": t.config.seed}
-                bar.set_postfix(
-                    **seed,
-                    eval_distance=f"{row['eval_distance']:.2f} m",
-                    assistance=f"{row['assistance']:.3f}",
-                )
                 c = t.config
-                if t.step % c.checkpoint_every < c.eval_every or t.step >= c.steps:
+                checkpoint = t.step % c.checkpoint_every < c.eval_every or t.step >= c.steps
+                with timings.part("iteration"):
+                    t._end_iteration((t.step - begin) / (now - started))
+                    # a checkpoint holds every evaluation before it, as the run's files do
+                    row = t.record_evaluations(wait=checkpoint)
+                if row is not None:
+                    last[i] = row
+                    seed = {} if len(trainers) == 1 else {"seed": c.seed}
+                    bar.set_postfix(
+                        **seed,
+                        eval_distance=f"{row['eval_distance']:.2f} m",
+                        assistance=f"{row['assistance']:.3f}",
+                    )
+                if checkpoint:
                     with timings.part("checkpoint"):
                         t.save_checkpoint()
     for t, done in zip(trainers, settled, strict=True):
@@ -546,13 +620,14 @@ def train_seeds(
     progress: bool = True,
     overwrite: bool = False,
     workers: int = 1,
+    eval_process: bool = False,
 ) -> dict[int, dict[str, Any]]:
     """`train` for each of `seeds` at once, in one batch (`run_batch`): seed S's run in
     out/seed<S> (`RunDir.seed_folder`). With `resume`, each continues from its checkpoint to
     `config.steps`; a new batch refuses, before writing anything, if a folder holds a run,
     unless `overwrite`. `workers` > 1 splits the seeds into that many batches, each in a
-    process of its own: one batch trains on one core. Returns each seed's last evaluation
-    row."""
+    process of its own: one batch trains on one core. `eval_process` evaluates each run in a
+    process of its own (`run_batch`). Returns each seed's last evaluation row."""
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
     folders = [RunDir.seed_folder(out, seed) for seed in seeds]
@@ -562,7 +637,9 @@ def train_seeds(
         groups = [tuple(seeds[i::workers]) for i in range(min(workers, len(seeds)))]
         with ProcessPoolExecutor(max_workers=len(groups)) as pool:
             futures = [
-                pool.submit(train_seeds, config, group, out, resume, False, overwrite)
+                pool.submit(
+                    train_seeds, config, group, out, resume, False, overwrite, 1, eval_process
+                )
                 for group in groups
             ]
             _follow(futures, folders, len(seeds) * config.steps, progress)
@@ -576,7 +653,7 @@ def train_seeds(
             Trainer(replace(config, seed=seed), folder, overwrite)
             for seed, folder in zip(seeds, folders, strict=True)
         ]
-    return dict(zip(seeds, run_batch(trainers, progress), strict=True))
+    return dict(zip(seeds, run_batch(trainers, progress, eval_process=eval_process), strict=True))
 
 
 def _follow(futures: Sequence[Future], folders: Sequence[Path], total: int, show: bool) -> None:
@@ -600,11 +677,13 @@ def train(
     resume: bool = False,
     progress: bool = True,
     overwrite: bool = False,
+    eval_process: bool = False,
 ) -> dict[str, Any]:
     """Train (or, with `resume`, continue to `config.steps`) a run in `out`; returns its last
-    evaluation row. A new run refuses a folder that holds one unless `overwrite`."""
+    evaluation row. A new run refuses a folder that holds one unless `overwrite`;
+    `eval_process` evaluates in a process of its own (`run_batch`)."""
     if resume:
         trainer = Trainer.resume(out, steps=config.steps)
     else:
         trainer = Trainer(config, out, overwrite=overwrite)
-    return trainer.run(progress=progress)
+    return trainer.run(progress=progress, eval_process=eval_process)

@@ -89,6 +89,11 @@ def register(
     bench_trainer.add_argument(
         "--steps", type=int, default=20_000, help="training steps of each seed"
     )
+    bench_trainer.add_argument(
+        "--eval-process",
+        action="store_true",
+        help="the trainer's evaluations in a process of their own (`train --eval-process`)",
+    )
     add_options(bench_trainer)
     bench_trainer.set_defaults(run=_run_trainer, render=_render_trainer)
     bench_learn = kinds.add_parser(
@@ -154,7 +159,9 @@ def _run_trainer(args: argparse.Namespace) -> dict[str, Any]:
     from rl.faces.bench_trainer import benchmark_trainer
 
     config = configured(args, (*_TRAINER_OPTIONS, *RUN_OPTIONS, *LEARNER_OPTIONS))
-    return benchmark_trainer(replace(config, steps=args.steps), seeds=args.seeds)
+    return benchmark_trainer(
+        replace(config, steps=args.steps), seeds=args.seeds, eval_process=args.eval_process
+    )
 
 
 def _render_trainer(result: dict[str, Any]) -> str:
@@ -165,7 +172,8 @@ def _render_trainer(result: dict[str, Any]) -> str:
     lines = [
         f"{result['robot']}, {result['seeds']} seed(s) x {result['steps']} steps; evaluation "
         f"every {i['eval_every']}, checkpoint every {i['checkpoint_every']} steps (defaults "
-        f"scaled by {i['scaled_by']:.4g})",
+        f"scaled by {i['scaled_by']:.4g})"
+        + ("; evaluations in a process of their own" if result["eval_process"] else ""),
         f"{'part':<12}{'seconds':>10}{'share':>9}",
     ]
     seconds = result["seconds"]

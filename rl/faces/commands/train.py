@@ -77,6 +77,12 @@ def register(
     )
     for each in (*_EVERY, _INIT):
         each.add_to(train)
+    train.add_argument(
+        "--eval-process",
+        action="store_true",
+        help="evaluate each iteration's policy in a process of its own, beside the training: "
+        "faster where a core is left free (one seed or batch alone), the same results",
+    )
     add_options(train)
     train.add_argument("--out", type=Path, required=True, help="run folder")
     runs = train.add_mutually_exclusive_group()
@@ -108,6 +114,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             resume=args.resume,
             progress=not args.no_progress,
             overwrite=args.overwrite,
+            eval_process=args.eval_process,
         )
         return {"out": str(args.out), **last}
     if args.seed is not None:
@@ -120,6 +127,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         progress=not args.no_progress,
         overwrite=args.overwrite,
         workers=args.workers,
+        eval_process=args.eval_process,
     )
     return {
         "out": str(args.out),
