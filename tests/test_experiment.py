@@ -7,15 +7,19 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from rl.learning.baselines import stepping_env, stepping_rollouts
 from rl.learning.ddpg import DDPGConfig
 from rl.learning.evaluation import evaluate_run
 from rl.learning.experiment import (
+    CONTROLLER,
+    EVALUATION_STARTS,
     MODELS,
     PAPER_MODELS,
     TABLE_METRICS,
     ExperimentJobsError,
     ExperimentResumeError,
     LearningCurve,
+    controller_summary,
     run_experiment,
     summarise_experiment,
 )
@@ -82,6 +86,33 @@ def test_the_table_counts_the_seeds_in_the_band_and_when_they_reached_it(tmp_pat
     assert row["seeds_in_band"] == 2 and row["seeds_reaching_band"] == 1
     assert row["steps_to_band"]["median"] == 10000 and row["steps_to_band"]["n"] == 1
     assert "| or | 3 | 2 of 3 |" in (tmp_path / "table.md").read_text()
+
+
+def test_the_table_ends_with_the_controllers_row_from_the_models_starts(tmp_path):
+    assert controller_summary(BASE) is None  # the compass has no stepping gains
+    planar = TrainConfig(robot="infant-planar")
+    controller = controller_summary(planar)
+    env = stepping_env("infant-planar")  # `guidewalk baseline`'s walks: the same 20 starts
+    assert controller == stepping_rollouts(env, episodes=EVALUATION_STARTS, seed=0)
+    metrics = dict.fromkeys(TABLE_METRICS, 1.0)
+    results = {("g+or", seed): {**metrics, "in_band": True} for seed in range(2)}
+    for seed in range(2):
+        folder = tmp_path / "g+or" / f"seed{seed}"
+        folder.mkdir(parents=True)
+        (folder / "progress.csv").write_text("step,eval_distance,eval_fell\n5000,3.0,0\n")
+    summary = summarise_experiment(
+        tmp_path, ["g+or"], 2, "infant-planar", None, results, controller
+    )
+    row = summary[CONTROLLER]
+    assert row["distance_10s"] == controller["distance_10s"] > 3.0
+    assert row["in_band"] == controller["in_band"]
+    table = (tmp_path / "table.md").read_text().splitlines()
+    ours = next(line for line in table if line.startswith(f"| {CONTROLLER} |"))
+    verdict = "in band" if row["in_band"] else "fails"
+    assert ours.startswith(f"| {CONTROLLER} | - | {verdict}")
+    assert f"| {controller['distance_10s']:.3g} |" in ours
+    csv_rows = (tmp_path / "table.csv").read_text().splitlines()
+    assert csv_rows[-1].startswith(f"{CONTROLLER},,{int(row['in_band'])},")
 
 
 def test_local_experiment_writes_table_and_figure(tmp_path):

@@ -12,7 +12,9 @@ Stable-Baselines3's TD3 and SAC and sb3-contrib's CrossQ on Model_or's environme
 without a parent (`rl.learning.sb3_baseline`), one process or task per seed. `g+or` starts from
 the stepping controller, cloned (`rl.learning.cloning`), and fine-tunes it on Model_or's reward
 without a parent; `gb+or` blends the controller's actions into the learner's and withdraws them
-as the pelvis forces are (`rl.learning.guide`).
+as the pelvis forces are (`rl.learning.guide`). For a robot with tuned stepping gains, the
+table ends with the controller's own row (`CONTROLLER`): the model-based walker that g+or starts
+from and has to improve on, judged from the same starts as every seed's best policy.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from controllers.stepping import GAINS_FOLDER
+from rl.learning.baselines import stepping_rollouts
 from rl.learning.config import TrainConfig
 from rl.learning.evaluation import evaluate_seeds, make_evaluation_env
 from rl.learning.run_dir import RunDir
@@ -43,11 +47,13 @@ from toolbox.plots import point_markers
 __all__ = [
     "BASELINES",
     "BASELINE_ALGORITHMS",
+    "CONTROLLER",
     "MODELS",
     "PAPER_MODELS",
     "ExperimentJobsError",
     "ExperimentResumeError",
     "LearningCurve",
+    "controller_summary",
     "plot_learning_curves",
     "run_experiment",
     "summarise_experiment",
@@ -115,6 +121,22 @@ def _run_seeds(
         int(seed): {**result, "in_band": float(result.get("in_band", False))}
         for seed, result in evaluation["seeds"].items()
     }
+
+
+CONTROLLER = "controller"
+"""The table's row of the robot's stepping controller (no seeds: it does not learn)."""
+
+
+def controller_summary(config: TrainConfig) -> dict[str, Any] | None:
+    """The stepping controller's `summarise` from the models' `EVALUATION_STARTS` starts, in
+    the evaluation environment of `config`'s runs; None for a robot without tuned gains."""
+    if not (GAINS_FOLDER / f"{config.robot}.json").exists():
+        return None
+    env = make_evaluation_env(config)
+    try:
+        return stepping_rollouts(env, episodes=EVALUATION_STARTS)
+    finally:
+        env.close()
 
 
 EVALUATION_STARTS = 20
@@ -252,8 +274,8 @@ def run_experiment(
             for seed in group
         )
     results = _dispatch(jobs, backend, workers, address, progress, overwrite)
-    summary = summarise_experiment(out, models, seeds, base.robot, threshold, results)
-    return summary
+    controller = controller_summary(base)
+    return summarise_experiment(out, models, seeds, base.robot, threshold, results, controller)
 
 
 def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tuple[str, int], dict]:
@@ -372,10 +394,13 @@ def summarise_experiment(
     robot: str,
     threshold: float | None,
     results: dict[tuple[str, int], dict],
+    controller: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The table (per model: median, interquartile range and bootstrap 95 % interval over the
     seeds; Mann-Whitney U of p+or against each other model on steps to walk and best
-    distance), written as table.csv and table.md, and the learning-curve figure."""
+    distance), written as table.csv and table.md, and the learning-curve figure; with
+    `controller` (`controller_summary`), its row after the models' and its distance in the
+    figure."""
     threshold = profile(robot).walking_threshold if threshold is None else threshold
     table: dict[str, dict[str, Any]] = {}
     raw: dict[str, tuple[list[float], list[float]]] = {}
@@ -412,13 +437,23 @@ def summarise_experiment(
                     "steps_to_walk": mann_whitney(raw["p+or"][0], raw[model][0], never),
                     "best_distance": mann_whitney(raw["p+or"][1], raw[model][1], 0.0),
                 }
-    figure = plot_learning_curves(curves, out / "learning_curves.png", threshold, best)
-    _write_tables(out, table, threshold, seeds)
+    reference = None
+    if controller is not None:
+        controller = {
+            **{metric: controller[metric] for metric in TABLE_METRICS},
+            "in_band": bool(controller.get("in_band", False)),
+            "failed": list(controller.get("failed", [])),
+        }
+        reference = (CONTROLLER, controller["distance_10s"])
+    path = out / "learning_curves.png"
+    figure = plot_learning_curves(curves, path, threshold, best, reference)
+    _write_tables(out, table, threshold, seeds, controller)
     summary = {
         "robot": robot,
         "seeds": seeds,
         "threshold": threshold,
         "table": table,
+        **({CONTROLLER: controller} if controller is not None else {}),
         "figure": str(figure),
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
@@ -426,7 +461,11 @@ def summarise_experiment(
 
 
 def _write_tables(
-    out: Path, table: dict[str, dict[str, Any]], threshold: float, seeds: int
+    out: Path,
+    table: dict[str, dict[str, Any]],
+    threshold: float,
+    seeds: int,
+    controller: dict[str, Any] | None = None,
 ) -> None:
     columns = ["steps_to_walk", "steps_to_band", "best_distance", *TABLE_METRICS]
     stats_ = ("median", "q25", "q75", "ci_low", "ci_high")
@@ -440,6 +479,9 @@ def _write_tables(
             tests = row.get("u_test_p", {})
             u = [tests.get("steps_to_walk", ""), tests.get("best_distance", "")]
             writer.writerow([model, row["seeds_walking"], row["seeds_in_band"], *cells, *u])
+        if controller is not None:  # one walker, no seeds: its figure in every statistic
+            cells = [controller.get(c, "") for c in columns for _ in stats_]
+            writer.writerow([CONTROLLER, "", int(controller["in_band"]), *cells, "", ""])
     lines = [
         f"Unassisted, 10-s episodes; walking = at least {threshold:g} m without a fall. Median "
         "[interquartile range] (bootstrap 95 % interval of the median) over the seeds; "
@@ -464,6 +506,15 @@ def _write_tables(
         u = f"{tests['steps_to_walk']:.2g} / {tests['best_distance']:.2g}" if tests else "-"
         counts = f"{row['seeds_walking']} | {row['seeds_in_band']} of {seeds}"
         lines.append(f"| {model} | {counts} | " + " | ".join(cells) + f" | {u} |")
+    if controller is not None:
+        verdict = "in band" if controller["in_band"] else "fails " + ", ".join(controller["failed"])
+        cells = [f"{controller[c]:.3g}" if c in controller else "-" for c in columns]
+        lines.append(f"| {CONTROLLER} | - | {verdict} | " + " | ".join(cells) + " | - |")
+        lines += [
+            "",
+            f"{CONTROLLER}: the stepping controller that g+or is cloned from, from the same 20 "
+            "starts (it does not learn: no seeds, no learning curve).",
+        ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
 
 
@@ -484,11 +535,13 @@ def plot_learning_curves(
     path: str | Path,
     threshold: float | None = None,
     best: Curves | None = None,
+    reference: tuple[str, float] | None = None,
 ) -> Path:
     """Median unassisted distance against training steps per model, with a bootstrap 95 %
     band of the median (the table's); with `best`, a second panel of the same for the best
     evaluation without a fall so far (the distance of best_policy.pt), which shows when each
-    model first walks."""
+    model first walks; `reference`, (name, distance), draws a walker's distance across both
+    (the stepping controller's)."""
     panels = [(curves, "Median learning curves (bootstrap 95 % bands of the median)")]
     if best is not None:
         panels.append((best, "Best evaluation without a fall so far (best_policy.pt)"))
@@ -504,6 +557,9 @@ def plot_learning_curves(
             ax.fill_between(steps, low, high, alpha=0.2)
         if threshold is not None:
             ax.axhline(threshold, color="0.5", ls="--", lw=0.8, label=f"walking ({threshold:g} m)")
+        if reference is not None:
+            name, distance = reference
+            ax.axhline(distance, color="k", ls=":", lw=1.2, label=f"{name} ({distance:.2f} m)")
         ax.set(xlabel="environment steps", ylabel="unassisted distance in 10 s [m]", title=title)
         ax.legend()
     path = Path(path)
