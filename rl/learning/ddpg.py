@@ -23,7 +23,8 @@ due (`update`, one each). `state_dict()` / `load_state_dict()` checkpoint everyt
 decides what comes next (networks, targets, optimisers, buffer, noise, random generators,
 counters), so a resumed run is bit-identical on the CPU; `save` / `DDPG.load` write and read a
 file. `DDPGBatch` trains K agents (seeds) of one config together, each as it would alone, on
-one set of stacked networks (`rl.learning.ddpg_kernels`). The environment's action space must
+one set of stacked networks (`rl.learning.ddpg_kernels`); its `run` is the one training loop,
+of `learn` and of the trainer alike, each agent's environment behind a `Stepper`. The environment's action space must
 be Box(-1, 1) (gymnasium's `RescaleAction` wraps one that is not). Randomness comes only from
 the agent's own numpy and torch generators.
 
@@ -39,9 +40,10 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Callable, Mapping, Sequence
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Literal, Self
+from typing import Any, Literal, Protocol, Self
 
 import gymnasium as gym
 import numpy as np
@@ -54,6 +56,7 @@ from tqdm import tqdm
 
 from rl.envs.mirror import Mirror
 from rl.learning.ddpg_kernels import FusedAdam, KernelSteps, check_mirror_maps
+from rl.learning.timings import Timings
 
 __all__ = [
     "DDPG",
@@ -63,6 +66,7 @@ __all__ = [
     "GaussianNoise",
     "OrnsteinUhlenbeckNoise",
     "ReplayBuffer",
+    "Stepper",
 ]
 
 
@@ -522,9 +526,15 @@ class DDPG:
         next_obs: ArrayLike,
         terminated: bool,
         truncated: bool,
+        mirror: Mirror | None = None,
     ) -> None:
         """Add a transition (next_obs: what `env.step` returned, also at an episode's end)
-        and reset the exploration noise when the episode is over."""
+        and reset the exploration noise when the episode is over. With `mirror`, the
+        transition's left-right mirror image goes in before it (the same step with the legs'
+        roles exchanged, `rl.envs.mirror`; no environment step of its own)."""
+        if mirror is not None:
+            m = mirror
+            self.buffer.add(m.obs(obs), m.action(action), reward, m.obs(next_obs), terminated)
         self.buffer.add(obs, action, reward, next_obs, terminated)
         self.num_timesteps += 1
         if terminated or truncated:
@@ -784,6 +794,33 @@ class DDPGBatch:
             for _ in range(self.agents[0].config.gradient_steps):
                 self.update(due)
 
+    def run(
+        self,
+        steppers: Sequence[Stepper | None],
+        ticks: int,
+        timings: Timings | None = None,
+        tick: Callable[[], bool | None] | None = None,
+    ) -> None:
+        """The training loop, `ticks` times: mu(s) and exploration for every agent whose
+        stepper is given (`act`), each stepper's `advance`, then the gradient steps due of the
+        agents whose `advance` allowed them (`train`), then `tick()`, which stops the loop by
+        returning False. `learn` runs it on the agents' own environments, the trainer
+        (`rl.learning.trainer`) on its runs'; `timings`, if given, counts the acting and the
+        updates as "update", the steppers' time as theirs."""
+        update = nullcontext() if timings is None else timings.part("update")
+        for _ in range(ticks):
+            with update:
+                actions = self.act([None if s is None else s.obs for s in steppers], explore=True)
+            stored = [
+                i
+                for i, (stepper, action) in enumerate(zip(steppers, actions, strict=True))
+                if stepper is not None and stepper.advance(action)
+            ]
+            with update:
+                self.train(stored)
+            if tick is not None and tick() is False:
+                return
+
     def learn(
         self, total_timesteps: int, callback: Callback | None = None, progress_bar: bool = False
     ) -> Self:
@@ -792,24 +829,48 @@ class DDPGBatch:
         agents = self.agents
         if any(agent.env is None for agent in agents):
             raise RuntimeError("learn needs an environment: construct DDPG with one")
-        for agent in agents:
-            if agent._obs is None:
-                agent._obs, _ = agent.env.reset(seed=agent.seed)
-        everyone = range(len(agents))
+        steppers = [_OwnEnv(agent) for agent in agents]
         with tqdm(total=total_timesteps * len(agents), disable=not progress_bar) as bar:
-            for _ in range(total_timesteps):
-                actions = self.act([agent._obs for agent in agents], explore=True)
-                infos = []
-                for agent, action in zip(agents, actions, strict=True):
-                    env, obs = agent.env, agent._obs
-                    next_obs, reward, terminated, truncated, info = env.step(action)
-                    agent.store(obs, action, float(reward), next_obs, terminated, truncated)
-                    agent._obs = env.reset()[0] if terminated or truncated else next_obs
-                    infos.append(info)
-                self.train(everyone)
+
+            def tick() -> bool:
                 bar.update(len(agents))
-                if callback is not None:
-                    verdicts = [callback(a, info) for a, info in zip(agents, infos, strict=True)]
-                    if False in verdicts:
-                        break
+                verdicts = [] if callback is None else [callback(s.agent, s.info) for s in steppers]
+                return False not in verdicts
+
+            self.run(steppers, total_timesteps, tick=tick)
         return self
+
+
+class Stepper(Protocol):
+    """One agent's side of `DDPGBatch.run`: the environment its actions go to."""
+
+    obs: NDArray[np.float32]
+    """The observation the agent acts on next."""
+
+    def advance(self, action: NDArray[np.float32]) -> bool:
+        """Execute `action`, store the transition with the agent (`DDPG.store`) and move
+        `obs` on; returns whether the agent's gradient steps due may run now."""
+        ...
+
+
+class _OwnEnv:
+    """`DDPG.learn`'s stepper: the agent's own environment, reset as its episodes end (the
+    first reset seeded with the agent's seed; a later `learn` continues the episode)."""
+
+    def __init__(self, agent: DDPG) -> None:
+        self.agent = agent
+        if agent._obs is None:
+            agent._obs, _ = agent.env.reset(seed=agent.seed)
+        self.info: dict[str, Any] = {}
+        """The last step's info, for `learn`'s callback."""
+
+    @property
+    def obs(self) -> NDArray[np.float32]:
+        return self.agent._obs
+
+    def advance(self, action: NDArray[np.float32]) -> bool:
+        agent, env, obs = self.agent, self.agent.env, self.agent._obs
+        next_obs, reward, terminated, truncated, self.info = env.step(action)
+        agent.store(obs, action, float(reward), next_obs, terminated, truncated)
+        agent._obs = env.reset()[0] if terminated or truncated else next_obs
+        return True

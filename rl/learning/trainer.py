@@ -22,6 +22,7 @@ A single run is a batch of one.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 import re
@@ -202,22 +203,20 @@ class Trainer:
         """Train to `config.steps`; returns the last evaluation (`run_batch` of this run)."""
         return run_batch([self], progress, eval_process=eval_process)[0]
 
-    def _record(self, action: np.ndarray) -> bool:
+    def advance(self, action: np.ndarray) -> bool:
         """Step the environment with `action` and store the transition (and its mirror image);
-        returns whether the agent may update now, which it may not while refilling."""
+        returns whether the agent may update now, which it may not while refilling (the
+        `rl.learning.ddpg.Stepper` of `DDPGBatch.run`)."""
         with self.timings.part("env"):  # the guide's controller counts as the environment's
             if self.guide is not None:  # the executed, guided action is the one stored
                 action = self.guide.blend(self.obs, action)
             next_obs, reward, terminated, truncated, _ = self.env.step(action)
         with self.timings.part("update"):
-            if self.mirror is not None:  # the same step with the legs' roles exchanged
-                m = self.mirror
-                self.agent.buffer.add(
-                    m.obs(self.obs), m.action(action), float(reward), m.obs(next_obs), terminated
-                )
             # refilling: updates resume at `refill` transitions
             refilling = self.buffer_emptied and self.agent.buffer.size + 1 < self.config.refill
-            self.agent.store(self.obs, action, float(reward), next_obs, terminated, truncated)
+            self.agent.store(
+                self.obs, action, float(reward), next_obs, terminated, truncated, self.mirror
+            )
         self.episode_return += float(reward)
         self.step += 1
         if terminated or truncated:
@@ -538,16 +537,8 @@ def _train_batch(
                     end = min(t.step + t.config.eval_every, t.config.steps)
                     iteration[i] = (t.step, end, start)
             ticks = min(iteration[i][1] - trainers[i].step for i in running)
-            observations = [t.obs if i in running else None for i, t in enumerate(trainers)]
-            for _ in range(ticks):
-                with timings.part("update"):
-                    actions = learner.act(observations, explore=True)
-                stored = [i for i in running if trainers[i]._record(actions[i])]
-                with timings.part("update"):
-                    learner.train(stored)
-                for i in running:
-                    observations[i] = trainers[i].obs
-                bar.update(len(running))
+            steppers = [t if i in running else None for i, t in enumerate(trainers)]
+            learner.run(steppers, ticks, timings, functools.partial(bar.update, len(running)))
             now = time.perf_counter()
             for i in running:
                 t, (begin, end, started) = trainers[i], iteration[i]
