@@ -123,6 +123,19 @@ def test_the_actor_waits_actor_start_updates_while_the_critic_and_targets_move(k
     assert not all(torch.equal(a, p) for a, p in zip(actor, agent.actor.parameters(), strict=True))
 
 
+def test_a_run_from_the_controller_s_clone_observes_its_clock_where_the_profile_does_not():
+    def clock(**fields) -> bool | None:
+        return (
+            TrainConfig(robot="infant-planar", **fields)
+            .resolved()
+            .env_kwargs.get("observe_step_phase")
+        )
+
+    assert clock() is None and clock(parent="none", init="infant-planar/p+or") is None
+    assert clock(parent="none", init="stepping") is True
+    assert clock(parent="none", init="stepping", env_kwargs={"observe_step_phase": False}) is False
+
+
 def test_a_fine_tuned_run_takes_the_profile_s_fine_tuning_learner_under_its_own_options():
     plain = TrainConfig(robot="infant").resolved().ddpg
     tuned = TrainConfig(robot="infant", parent="none", init="stepping").resolved().ddpg

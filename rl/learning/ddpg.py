@@ -24,9 +24,9 @@ decides what comes next (networks, targets, optimisers, buffer, noise, random ge
 counters), so a resumed run is bit-identical on the CPU; `save` / `DDPG.load` write and read a
 file. `DDPGBatch` trains K agents (seeds) of one config together, each as it would alone, on
 one set of stacked networks (`rl.learning.ddpg_kernels`); its `run` is the one training loop,
-of `learn` and of the trainer alike, each agent's environment behind a `Stepper`. The environment's action space must
-be Box(-1, 1) (gymnasium's `RescaleAction` wraps one that is not). Randomness comes only from
-the agent's own numpy and torch generators.
+of `learn` and of the trainer alike, each agent's environment behind a `Stepper`. The
+environment's action space must be Box(-1, 1) (gymnasium's `RescaleAction` wraps one that is
+not). Randomness comes only from the agent's own numpy and torch generators.
 
 The update is written here with autograd and torch.optim.Adam. By default it runs instead
 through the hand-written kernels of `rl.learning.ddpg_kernels`, which compute the same without
