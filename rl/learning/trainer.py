@@ -231,7 +231,8 @@ class Trainer:
 
     def _end_iteration(self, steps_per_s: float) -> None:
         """Evaluate the policy (or have `evaluator` do so), let the schedule decide the next
-        help, and record the evaluation, or leave it to `record_evaluations` when it is in."""
+        help, and queue the evaluation with the rest of the iteration's progress row for
+        `record_evaluations`."""
         c = self.config
         with self.timings.part("evaluation"):
             if self.evaluator is None:
