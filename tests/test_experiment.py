@@ -19,6 +19,7 @@ from rl.learning.experiment import (
     ExperimentJobsError,
     ExperimentResumeError,
     LearningCurve,
+    _held,
     controller_summary,
     run_experiment,
     summarise_experiment,
@@ -113,6 +114,19 @@ def test_the_table_ends_with_the_controllers_row_from_the_models_starts(tmp_path
     assert f"| {controller['distance_10s']:.3g} |" in ours
     csv_rows = (tmp_path / "table.csv").read_text().splitlines()
     assert csv_rows[-1].startswith(f"{CONTROLLER},,{int(row['in_band'])},")
+
+
+def test_a_held_run_from_the_controller_s_clone_is_taken_in_with_its_gains_record(tmp_path):
+    # a g+or run records its gains' SHA-256 as it starts; the experiment's config has none
+    base = replace(BASE, robot="infant-planar")
+    config = replace(base, **MODELS["g+or"])
+    folder = RunDir(RunDir.seed_folder(tmp_path / "g+or", 0))
+    folder.path.mkdir(parents=True)
+    folder.write_config(replace(config, seed=0, init_sha256="ab" * 32).resolved().to_dict())
+    assert _held(config, (0, 1), tmp_path / "g+or") == (0,)
+    folder.write_config(replace(config, seed=0, eval_every=250).resolved().to_dict())
+    with pytest.raises(ExperimentResumeError, match="eval_every"):
+        _held(config, (0,), tmp_path / "g+or")
 
 
 def test_local_experiment_writes_table_and_figure(tmp_path):

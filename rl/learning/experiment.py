@@ -145,9 +145,10 @@ evaluate DIR --best` (its default start seed), the same for every model and seed
 table's figures are what `evaluate` prints and the models are compared on common starts."""
 
 
-RESUMABLE = ("steps", "select_top")
+RESUMABLE = ("steps", "select_top", "init_sha256")
 """Fields in which a held run may differ from the experiment's: a resume extends the budget,
-and the final selection happens when a run ends (a finished run keeps its best policy)."""
+the final selection happens when a run ends (a finished run keeps its best policy), and a run
+that starts from a policy records that policy's SHA-256 when it starts (g+or's: its gains')."""
 
 
 class ExperimentResumeError(ValueError):
