@@ -19,6 +19,7 @@ from rl.learning.trainer import Trainer, train
 
 MEASURED = {
     "compass/p+or": (6.650, 0),
+    "infant-planar/g+or": (6.932, 0),
     "infant-planar/p+or": (2.935, 0),
     "infant/g+or": (5.538, 0),
     "mimo/g+or": (4.700, 0),
