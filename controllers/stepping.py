@@ -58,8 +58,10 @@ __all__ = [
     "StepPhase",
     "SteppingController",
     "SteppingGains",
+    "gains_path",
     "load_gains",
     "save_gains",
+    "tuned_robots",
 ]
 
 GAINS_FOLDER = Path(__file__).with_name("stepping_gains")
@@ -536,13 +538,23 @@ def _outwards(leg: int) -> float:
     return 1.0 if leg == 0 else -1.0
 
 
+def gains_path(robot: str, folder: Path = GAINS_FOLDER) -> Path:
+    """The file of `robot`'s tuned gains, `<folder>/<robot>.json` (which may not exist)."""
+    return folder / f"{robot}.json"
+
+
+def tuned_robots(folder: Path = GAINS_FOLDER) -> list[str]:
+    """The robots with tuned gains in `folder`, sorted."""
+    return sorted(path.stem for path in folder.glob("*.json"))
+
+
 def load_gains(robot: str, folder: Path = GAINS_FOLDER) -> SteppingGains:
-    """The tuned gains of `robot` (`<folder>/<robot>.json`); GuidewalkError if it has none."""
-    path = folder / f"{robot}.json"
+    """The tuned gains of `robot` (`gains_path`); GuidewalkError if it has none."""
+    path = gains_path(robot, folder)
     if not path.is_file():
-        known = sorted(p.stem for p in folder.glob("*.json"))
         raise GuidewalkError(
-            f"no stepping gains for {robot!r} in {folder}; tuned robots: {', '.join(known)}"
+            f"no stepping gains for {robot!r} in {folder}; tuned robots: "
+            f"{', '.join(tuned_robots(folder))}"
         )
     return SteppingGains(**json.loads(path.read_text())["gains"])
 
@@ -553,6 +565,6 @@ def save_gains(
     """Write `gains` with `record` (how they were tuned: command, commit, score) as
     `<folder>/<robot>.json`; returns the path."""
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{robot}.json"
+    path = gains_path(robot, folder)
     path.write_text(json.dumps({"robot": robot, "gains": asdict(gains), **record}, indent=2) + "\n")
     return path

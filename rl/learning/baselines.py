@@ -18,7 +18,13 @@ from controllers.parent import body_properties
 from controllers.stepping import SteppingController, SteppingGains, load_gains
 from controllers.virtual_gravity import VirtualGravityController, walk_distance_10s
 from rl.learning.config import TrainConfig, env_description
-from rl.learning.evaluation import Policy, evaluate_policy, make_evaluation_env, summarise
+from rl.learning.evaluation import (
+    Policy,
+    body_mass,
+    evaluate_policy,
+    make_evaluation_env,
+    summarise,
+)
 from rl.profiles import profile
 from robots.registry import get_robot
 from toolbox.compass import CompassWalker
@@ -150,7 +156,7 @@ def stepping_rollouts(
     else:
         rollouts = evaluate_policy(env, policy, episodes, seed, push)
     band = profile(base.robot).gait_band
-    mass = body_properties(base.robot, env_description(env)).mass
+    mass = body_mass(base.robot, env)
     return summarise(rollouts, mass, band, base.episode_duration)
 
 

@@ -19,7 +19,7 @@ import gymnasium as gym
 import rl  # noqa: F401  (registers the environments)
 from controllers.assistance import Assistance
 from controllers.parent import check_deadband, parent_axes
-from controllers.stepping import GAINS_FOLDER
+from controllers.stepping import tuned_robots
 from rl.envs.reward_terms import check_weights
 from rl.learning.ddpg import DDPGConfig
 from rl.profiles import RobotProfile, profile
@@ -370,7 +370,7 @@ def _check_environment(p: RobotProfile, kwargs: Mapping[str, Any], mirrored: boo
 def _check_guide(p: RobotProfile, kwargs: Mapping[str, Any]) -> None:
     """GuideError where the stepping controller cannot guide: a robot without tuned stepping
     gains, or an environment not in the position action mode, whose servos it drives."""
-    tuned = sorted(path.stem for path in GAINS_FOLDER.glob("*.json"))
+    tuned = tuned_robots()
     if p.robot not in tuned:
         raise GuideError(
             f'parent "stepping" needs the stepping controller\'s gains, which {p.robot} has '

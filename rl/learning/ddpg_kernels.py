@@ -338,8 +338,8 @@ class KernelSteps:
         self._noise_rows = list(self._target_policy_noise)
         self._obs = torch.zeros(k, obs_dim)
         self._obs_rows = self._obs.numpy()  # numpy's row assignment casts and is fast
-        self._priors: list[int] = []
-        """The ids of the priors that `_prior_batch` stacks."""
+        self._priors: list[MLP | None] = []
+        """The priors that `_prior_batch` stacks (held, so that none is another's by id)."""
         self._prior_batch: FixedBatchPass | None = None
         for i, agent in enumerate(agents):
             agent.index, agent._kernels = i, self
@@ -458,9 +458,10 @@ class KernelSteps:
         """The forward pass of the agents' stacked priors, built again when an agent's prior
         is another object (`DDPG.set_prior` makes a new one)."""
         priors = [agent.prior for agent in self.agents]
-        ids = [id(prior) for prior in priors]
-        if self._priors != ids:
-            self._priors = ids
+        if len(priors) != len(self._priors) or any(
+            ours is not theirs for ours, theirs in zip(self._priors, priors, strict=True)
+        ):
+            self._priors = priors
             self._prior_batch = FixedBatchPass(stack_mlps(priors), self.config.batch_size)
         return self._prior_batch
 

@@ -492,7 +492,7 @@ def evaluate_run(
     try:
         policy = lambda obs: agent.predict(obs)[0]  # noqa: E731
         summary = evaluation_summary(
-            config, env, policy, episodes, seed, body_mass(config, env), push
+            config, env, policy, episodes, seed, body_mass(config.robot, env), push
         )
     finally:
         env.close()
@@ -523,9 +523,9 @@ def evaluation_summary(
     return summarise(rollouts, mass, band, env.unwrapped.episode_duration)
 
 
-def body_mass(config: TrainConfig, env: gym.Env) -> float:
-    """The mass (kg) of the body `env` simulates, for the cost of transport."""
-    return body_properties(config.robot, env_description(env)).mass
+def body_mass(robot: str, env: gym.Env) -> float:
+    """The mass (kg) of `robot`'s body as `env` simulates it, for the cost of transport."""
+    return body_properties(robot, env_description(env)).mass
 
 
 SEED_FIGURES = ("success_rate", "falls", *MEDIANS)

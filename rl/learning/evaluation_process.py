@@ -1,16 +1,17 @@
 """A run's unassisted evaluations in a process of their own, beside its training.
 
 After each iteration a trainer evaluates its policy from `eval_episodes` starts: with a walking
-3D policy that is as many environment steps again as the iteration trained with, about a tenth
-of a lone seed's time (`guidewalk bench trainer --init infant/g+or`). Nothing in training waits for
-the result (the schedule and the curriculum's trials use the training returns and trials of
-their own), so a core the training leaves free can take them: `EvaluationProcess` runs them
-there, the trainer records each one when it is in, in order (`rl.learning.trainer`), and the
-run's files are those of evaluations in the training process, bit for bit (tests/
-test_trainer.py checks it). The process builds its environment as the trainer does and sets
-torch's threads and denormal flushing as the learner does, so that its arithmetic is the
-same. It is started by "spawn", not forked from a process that holds torch's and MuJoCo's
-state: a script that trains with it needs Python's `if __name__ == "__main__":` guard.
+3D policy that is as many environment steps again as the iteration trained with, a tenth to a
+seventh of a lone seed's time (`guidewalk bench trainer --init infant/g+or`). Nothing in
+training waits for the result (the schedule and the curriculum's trials use the training
+returns and trials of their own), so a core the training leaves free can take them:
+`EvaluationProcess` runs them there, the trainer records each one when it is in, in order
+(`rl.learning.trainer`), and the run's files are those of evaluations in the training process,
+bit for bit (tests/test_trainer.py checks it). The process builds its environment as the
+trainer does and sets torch's threads and denormal flushing as the learner does, so that its
+arithmetic is the same. It is started by "spawn", not forked from a process that holds
+torch's and MuJoCo's state: a script that trains with it needs Python's `if __name__ ==
+"__main__":` guard.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ class _Judge:
         if c.ddpg.flush_denormal is not None:
             torch.set_flush_denormal(c.ddpg.flush_denormal)
         self.env = make_evaluation_env(c)
-        self.mass = body_mass(c, self.env)
+        self.mass = body_mass(c.robot, self.env)
 
     def evaluate(self, actor: dict[str, Tensor], episodes: int, seed: int) -> dict[str, Any]:
         space = self.env.observation_space.shape[0], self.env.action_space.shape[0]

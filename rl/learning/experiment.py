@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from controllers.stepping import GAINS_FOLDER
+from controllers.stepping import tuned_robots
 from rl.learning.baselines import stepping_rollouts
 from rl.learning.config import TrainConfig
 from rl.learning.evaluation import evaluate_seeds, make_evaluation_env
@@ -130,7 +130,7 @@ CONTROLLER = "controller"
 def controller_summary(config: TrainConfig) -> dict[str, Any] | None:
     """The stepping controller's `summarise` from the models' `EVALUATION_STARTS` starts, in
     the evaluation environment of `config`'s runs; None for a robot without tuned gains."""
-    if not (GAINS_FOLDER / f"{config.robot}.json").exists():
+    if config.robot not in tuned_robots():
         return None
     env = make_evaluation_env(config)
     try:

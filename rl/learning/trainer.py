@@ -42,7 +42,7 @@ from tqdm import tqdm
 
 from controllers.parent import ParentSystem, body_properties, tune_parent
 from controllers.schedules import Schedule, make_schedule
-from controllers.stepping import GAINS_FOLDER
+from controllers.stepping import gains_path
 from rl.learning.cloning import clone_stepping
 from rl.learning.config import TEACHER, TrainConfig, env_description, make_env
 from rl.learning.ddpg import DDPG, DDPGBatch
@@ -97,7 +97,7 @@ class Trainer:
             RunDir.refuse_runs([out], overwrite)
         self.config = c = config.resolved()
         self.eval_env = make_evaluation_env(c)
-        self.mass = body_mass(c, self.eval_env)
+        self.mass = body_mass(c.robot, self.eval_env)
         self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
         self.env = make_env(c, self.parent)
         self.guide = SteppingGuide(self.env) if c.parent == "stepping" else None
@@ -175,7 +175,7 @@ class Trainer:
         """Set the agent's actor to the stepping controller's clone (`rl.learning.cloning`);
         returns the configuration that records the gains' SHA-256."""
         c = self.config
-        digest = hashlib.sha256((GAINS_FOLDER / f"{c.robot}.json").read_bytes()).hexdigest()
+        digest = hashlib.sha256(gains_path(c.robot).read_bytes()).hexdigest()
         if c.init_sha256 is not None and digest != c.init_sha256:
             raise InitMismatchError(
                 f"--init {TEACHER}: {c.robot}'s stepping gains have changed since the run this "
