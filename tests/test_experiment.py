@@ -207,7 +207,7 @@ def test_bad_experiment_arguments(tmp_path):
         run_experiment(BASE, 0, tmp_path)
     with pytest.raises(ValueError, match="backend"):
         run_experiment(BASE, 1, tmp_path, models=("or",), backend="slurm")
-    assert set(MODELS) == {*PAPER_MODELS, "g+or", "gb+or"} and PAPER_MODELS == (
+    assert set(MODELS) == {*PAPER_MODELS, "g+or", "gb+or", "gi+or"} and PAPER_MODELS == (
         "p+or",
         "or",
         "p+for",

@@ -1,8 +1,10 @@
-"""The stepping guide (Model gb+or): the stepping controller's actions blended into the learner's,
-the share withdrawn by the schedule; what the environment executes, what the buffer stores, the
-run's files and its exact resume, batches, refusals and the experiment's row."""
+"""The stepping guide (Models gb+or and gi+or): the stepping controller's actions blended into the
+learner's, or its closeness to them paid, the share withdrawn by the schedule; what the
+environment executes, what the buffer stores, the run's files and its exact resume, batches,
+refusals and the experiment's rows."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,9 +13,9 @@ from test_trainer import rows, tiny
 import guidewalk
 from controllers.schedules import make_schedule
 from rl.learning.baselines import SteppingPolicy
-from rl.learning.config import make_env
-from rl.learning.experiment import run_experiment
-from rl.learning.guide import SteppingGuide, guide_share
+from rl.learning.config import GuideError, TrainConfig, make_env
+from rl.learning.experiment import IMITATION, run_experiment
+from rl.learning.guide import IMITATION_WIDTH, SteppingGuide, closeness, guide_share
 from rl.learning.run_dir import RunDir
 from rl.learning.trainer import Trainer, train, train_seeds
 
@@ -48,6 +50,22 @@ def walk(trainer: Trainer, steps: int) -> tuple[list[np.ndarray], int]:
     return actions[:steps], len(actions)
 
 
+def beside_unguided(
+    config: TrainConfig, tmp_path, same: tuple[str, ...]
+) -> tuple[Trainer, Trainer]:
+    """The guided run of `config` and the same run without a parent, both trained, after
+    checking that their replay buffers hold the same arrays `same`."""
+    unguided = Trainer(replace(config, parent="none", imitation=0.0), tmp_path / "none")
+    guide = Trainer(config, tmp_path / "guide")
+    for trainer in (unguided, guide):
+        trainer.run(progress=False)
+    for name in same:
+        np.testing.assert_array_equal(
+            getattr(guide.agent.buffer, name), getattr(unguided.agent.buffer, name)
+        )
+    return guide, unguided
+
+
 def test_at_a_share_of_one_the_robot_walks_the_controllers_walk(tmp_path):
     trainer = Trainer(guided(600, schedule="constant", eval_every=600), tmp_path)
     trainer.run(progress=False)
@@ -60,17 +78,11 @@ def test_at_a_share_of_one_the_robot_walks_the_controllers_walk(tmp_path):
 
 
 def test_at_a_share_of_zero_the_actions_are_the_policys(tmp_path):
-    unguided = Trainer(tiny(300, robot="infant-planar", parent="none"), tmp_path / "none")
-    withdrawn = Trainer(guided(300, schedule="constant", x0=(0.0, 0.0)), tmp_path / "guide")
-    for trainer in (unguided, withdrawn):
-        trainer.run(progress=False)
+    config = guided(300, schedule="constant", x0=(0.0, 0.0))
+    withdrawn, _ = beside_unguided(config, tmp_path, same=("obs", "actions", "rewards"))
     assert withdrawn.guide.share == 0.0
-    for name in ("obs", "actions", "rewards"):
-        np.testing.assert_array_equal(
-            getattr(withdrawn.agent.buffer, name), getattr(unguided.agent.buffer, name)
-        )
     action = np.full(withdrawn.env.action_space.shape, 0.3, np.float32)
-    assert withdrawn.guide.blend(withdrawn.obs, action) is action
+    assert withdrawn.guide.guide(withdrawn.obs, action) == (action, 0.0)
 
 
 def test_the_share_is_the_fraction_of_the_initial_help_left():
@@ -88,9 +100,55 @@ def test_a_blend_is_the_shares_mixture(tmp_path):
     alone.env.reset(seed=3)
     action = np.full(env.action_space.shape, -0.5, np.float32)
     expected = 0.75 * action + 0.25 * alone(obs)
-    np.testing.assert_allclose(guide.blend(obs, action), expected, rtol=1e-6)
+    executed, bonus = guide.guide(obs, action)
+    np.testing.assert_allclose(executed, expected, rtol=1e-6)
+    assert bonus == 0.0
     with pytest.raises(ValueError, match="share must lie in"):
         guide.share = 1.5
+
+
+def test_closeness_is_one_for_the_same_action_and_1_over_e_at_the_width():
+    action = np.array([0.3, -0.2, 0.5, 0.0], np.float32)
+    assert closeness(action, action) == 1.0
+    apart = action + np.array([1.0, -1.0, 1.0, -1.0]) * IMITATION_WIDTH
+    assert closeness(action, apart) == pytest.approx(np.exp(-1.0), rel=1e-6)
+    assert closeness(action, action + 1.0) == pytest.approx(np.exp(-25.0), rel=1e-6)
+
+
+def test_imitation_executes_the_policys_actions_and_pays_closeness_to_the_controllers(tmp_path):
+    weight = 0.5
+    # as many steps as come before the first update, so that the rewards steer no action: the
+    # same states and actions as the unguided run's, since the controller moves no leg
+    config = guided(200, schedule="constant", eval_every=200, imitation=weight)
+    imitating, unguided = beside_unguided(config, tmp_path, same=("obs", "actions", "next_obs"))
+    assert imitating.guide.share == 1.0
+    size = imitating.agent.buffer.size
+    bonus = (imitating.agent.buffer.rewards - unguided.agent.buffer.rewards)[:size, 0]
+    assert size == 400 and bonus.max() > 1e-3
+    assert (bonus >= 0.0).all() and (bonus <= weight + 1e-6).all()
+    # each step's term, worked out again from the controller's action at its state
+    env, actions = make_env(imitating.config), stored_actions(imitating)
+    teacher = SteppingPolicy(env)
+    obs, _ = env.reset(seed=imitating.config.seed)
+    expected = []
+    for action in actions:  # the training episodes again, each restarting from the next start
+        expected.append(weight * closeness(action, teacher(obs)))
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    np.testing.assert_allclose(bonus[1::2], expected, rtol=1e-4, atol=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "error", "message"),
+    [
+        ({"parent": "none", "imitation": 0.2}, GuideError, 'needs parent "stepping"'),
+        ({"parent": "stepping", "imitation": -0.1}, ValueError, "at least 0"),
+    ],
+)
+def test_an_imitation_term_without_the_guide_is_refused(overrides, error, message):
+    with pytest.raises(error, match=message):
+        TrainConfig(robot="infant-planar", **overrides)
 
 
 def test_a_guided_run_logs_its_share_and_resumes_exactly(tmp_path):
@@ -156,10 +214,12 @@ def test_a_robot_the_controller_cannot_drive_is_refused_in_one_line(
     assert not out.exists()
 
 
-def test_the_experiment_runs_the_guided_model(tmp_path):
+def test_the_experiment_runs_the_guided_models(tmp_path):
     base = tiny(400, robot="infant-planar", eval_every=200, checkpoint_every=400, select_top=0)
-    summary = run_experiment(base, seeds=1, out=tmp_path, models=("gb+or",), workers=1)
-    assert set(summary["table"]) == {"gb+or"}
-    run = RunDir.seed_folder(tmp_path / "gb+or", 0)
-    assert json.loads((run / RunDir.CONFIG).read_text())["parent"] == "stepping"
-    assert "| gb+or |" in (tmp_path / "table.md").read_text()
+    models = ("gb+or", "gi+or")
+    summary = run_experiment(base, seeds=1, out=tmp_path, models=models, workers=1)
+    assert set(summary["table"]) == set(models)
+    for model, imitation in zip(models, (0.0, IMITATION), strict=True):
+        config = json.loads((RunDir.seed_folder(tmp_path / model, 0) / RunDir.CONFIG).read_text())
+        assert (config["parent"], config["imitation"]) == ("stepping", imitation)
+        assert f"| {model} |" in (tmp_path / "table.md").read_text()

@@ -115,6 +115,10 @@ class TrainConfig:
     """"tuned": the parent system with CasADi-tuned gains; "none": no help; "stepping": the
     stepping controller guides, its share of the executed action withdrawn by the schedule
     (`rl.learning.guide`)."""
+    imitation: float = 0.0
+    """With parent "stepping": 0 executes the controller's action blended into the policy's;
+    w > 0 executes the policy's own and adds to each step's reward up to w (times the guide's
+    share) for its closeness to the controller's action (`rl.learning.guide`)."""
     schedule: str | None = None
     """How the help is withdrawn: "curriculum", "linear", "exponential" or "constant"; None
     takes the profile's."""
@@ -210,6 +214,13 @@ class TrainConfig:
         ):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.imitation < 0.0:
+            raise ValueError(f"imitation must be at least 0, got {self.imitation}")
+        if self.imitation and self.parent != "stepping":
+            raise GuideError(
+                f'imitation pays closeness to the stepping controller: it needs parent "stepping",'
+                f" not {self.parent!r}"
+            )
         if self.select_top < 0:
             raise ValueError(f"select_top must be at least 0, got {self.select_top}")
         if self.withdraw_steps is not None and self.withdraw_steps < 1:

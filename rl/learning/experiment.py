@@ -12,7 +12,8 @@ Stable-Baselines3's TD3 and SAC and sb3-contrib's CrossQ on Model_or's environme
 without a parent (`rl.learning.sb3_baseline`), one process or task per seed. `g+or` starts from
 the stepping controller, cloned (`rl.learning.cloning`), and fine-tunes it on Model_or's reward
 without a parent; `gb+or` blends the controller's actions into the learner's and withdraws them
-as the pelvis forces are (`rl.learning.guide`). For a robot with tuned stepping gains, the
+as the pelvis forces are, and `gi+or` pays the learner's closeness to them instead
+(`rl.learning.guide`). For a robot with tuned stepping gains, the
 table ends with the controller's own row (`CONTROLLER`): the model-based walker that g+or starts
 from and has to improve on, judged from the same starts as every seed's best policy.
 """
@@ -48,6 +49,7 @@ __all__ = [
     "BASELINES",
     "BASELINE_ALGORITHMS",
     "CONTROLLER",
+    "IMITATION",
     "MODELS",
     "PAPER_MODELS",
     "ExperimentJobsError",
@@ -59,18 +61,23 @@ __all__ = [
     "summarise_experiment",
 ]
 
-MODELS: dict[str, dict[str, str]] = {
+IMITATION = 0.2
+"""Model gi+or's imitation weight: the most it pays a step, about what the 3D profile's reward
+pays a step of the controller's walk (a walking episode's return, about 85, over its 500 steps),
+so that copying the teacher and walking count alike while the help lasts."""
+MODELS: dict[str, dict[str, Any]] = {
     "p+or": {"parent": "tuned", "reward": "or"},
     "or": {"parent": "none", "reward": "or"},
     "p+for": {"parent": "tuned", "reward": "for"},
     "for": {"parent": "none", "reward": "for"},
     "g+or": {"parent": "none", "reward": "or", "init": "stepping"},
     "gb+or": {"parent": "stepping", "reward": "or"},
+    "gi+or": {"parent": "stepping", "reward": "or", "imitation": IMITATION},
 }
 """The paper's models: Model_p+or is the guide model, the other three its controls. The robots
-with stepping gains have two more: g+or starts from the stepping controller's clone, gb+or is
+with stepping gains have three more: g+or starts from the stepping controller's clone, gb+or is
 guided by the controller's actions blended into its own (docs/experiments/infant_3d.md,
-"Fine-tuning the clone")."""
+"Fine-tuning the clone"), gi+or is paid for its closeness to them (`rl.learning.guide`)."""
 PAPER_MODELS = ("p+or", "or", "p+for", "for")
 """The models an experiment runs unless told which: the paper's four."""
 BASELINE_ALGORITHMS: dict[str, str] = {"sb3": "td3", "sac": "sac", "crossq": "crossq"}

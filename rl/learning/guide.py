@@ -1,15 +1,21 @@
-"""The stepping guide: the stepping controller as the parent's help, blended into the actions.
+"""The stepping guide: the stepping controller as the parent's help, in the actions or the reward.
 
-A run with `TrainConfig(parent="stepping")` (Model gb+or, `rl.learning.experiment`) trains with no
-forces on the pelvis; instead, the environment executes
+A run with `TrainConfig(parent="stepping")` trains with no forces on the pelvis; instead the
+stepping controller (`rl.learning.baselines.SteppingPolicy`) proposes a_controller for each state
+and the guide's share b in [0, 1], which the run's schedule withdraws as it withdraws the pelvis
+forces (`guide_share`), sets how much it counts. With `TrainConfig.imitation` 0 (Model gb+or,
+`rl.learning.experiment`) the environment executes the blend
 
     a = (1 - b) a_policy + b a_controller,
 
-a_policy the learner's action with its exploration noise, a_controller the stepping controller's
-for the same state (`rl.learning.baselines.SteppingPolicy`), and b in [0, 1] the guide's share,
-which the run's schedule withdraws as it withdraws the pelvis forces (`guide_share`). The
-executed action is the one the replay buffer stores, so that the off-policy learner learns from
-the guided actions; evaluation is the policy alone, as for every run.
+a_policy the learner's action with its exploration noise, and the replay buffer stores the
+executed action, so that the off-policy learner learns from the guided actions. With imitation
+w > 0 (Model gi+or) the policy's own action is executed and the reward adds
+
+    w b exp(-mean((a_policy - a_controller)^2) / IMITATION_WIDTH^2),
+
+DeepMimic's form of an imitation reward over the controller's joint targets: up to w a step
+while the help lasts, nothing once it is gone. Evaluation is the policy alone, as for every run.
 """
 
 from __future__ import annotations
@@ -23,7 +29,12 @@ from numpy.typing import ArrayLike
 
 from rl.learning.baselines import SteppingPolicy
 
-__all__ = ["SteppingGuide", "guide_share"]
+__all__ = ["IMITATION_WIDTH", "SteppingGuide", "closeness", "guide_share"]
+
+IMITATION_WIDTH = 0.2
+"""The action distance (in the action space's [-1, 1] units, root mean square over the joints)
+at which the imitation term falls to 1/e of its most: the controller's action plus the 3D
+profiles' exploration noise (0.05) keeps 0.94 of it, a uniformly random action about 3e-4."""
 
 
 def guide_share(x: ArrayLike, x0: ArrayLike) -> float:
@@ -34,13 +45,25 @@ def guide_share(x: ArrayLike, x0: ArrayLike) -> float:
     return min(1.0, float(np.linalg.norm(x)) / scale) if scale > 0.0 else 0.0
 
 
+def closeness(action: np.ndarray, target: np.ndarray) -> float:
+    """exp(-mean((action - target)^2) / IMITATION_WIDTH^2): 1 for the same action, towards 0
+    as they part."""
+    difference = np.asarray(action, dtype=float) - np.asarray(target, dtype=float)
+    return float(np.exp(-np.mean(difference * difference) / IMITATION_WIDTH**2))
+
+
 class SteppingGuide:
     """The stepping controller of `env` (a legged environment in the position action mode, with
-    tuned stepping gains) guiding a policy there with share `share`."""
+    tuned stepping gains) guiding a policy there with share `share`: by blending its action into
+    the policy's or, with `imitation` w > 0, by paying up to w a step for the policy's closeness
+    to it."""
 
-    def __init__(self, env: gym.Env, share: float = 1.0) -> None:
+    def __init__(self, env: gym.Env, share: float = 1.0, imitation: float = 0.0) -> None:
+        if imitation < 0.0:
+            raise ValueError(f"the imitation term's weight must be at least 0, got {imitation}")
         self.policy = SteppingPolicy(env)
         self.share = share
+        self.imitation = float(imitation)
 
     @property
     def share(self) -> float:
@@ -52,13 +75,16 @@ class SteppingGuide:
             raise ValueError(f"the guide's share must lie in [0, 1], got {value}")
         self._share = float(value)
 
-    def blend(self, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
-        """The action to execute for the policy's `action` at `obs`, the environment's current
-        state: the blend of the two, the policy's own once the share is 0."""
+    def guide(self, obs: np.ndarray, action: np.ndarray) -> tuple[np.ndarray, float]:
+        """For the policy's `action` at `obs`, the environment's current state: the action to
+        execute (the blend, or with imitation the policy's own) and the reward to add (the
+        imitation term, or 0); the policy's own action and 0 once the share is 0."""
         if self._share == 0.0:  # the help is gone: the controller need not run
-            return action
+            return action, 0.0
         guided = self.policy(obs)
-        return ((1.0 - self._share) * action + self._share * guided).astype(np.float32)
+        if self.imitation > 0.0:
+            return action, self.imitation * self._share * closeness(action, guided)
+        return ((1.0 - self._share) * action + self._share * guided).astype(np.float32), 0.0
 
     def state_dict(self) -> dict[str, Any]:
         """The controller's state machine mid-walk (the share is the schedule's)."""

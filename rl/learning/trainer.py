@@ -100,7 +100,9 @@ class Trainer:
         self.mass = body_mass(c.robot, self.eval_env)
         self.parent = parent_system(c, self.eval_env) if c.parent == "tuned" else None
         self.env = make_env(c, self.parent)
-        self.guide = SteppingGuide(self.env) if c.parent == "stepping" else None
+        self.guide = (
+            SteppingGuide(self.env, imitation=c.imitation) if c.parent == "stepping" else None
+        )
         """The stepping controller guiding the training environment's actions, if it does."""
         maps = self.env.unwrapped.mirror() if c.mirror or c.ddpg.mirror_loss else None
         spaces = (self.env.observation_space, self.env.action_space)
@@ -208,9 +210,11 @@ class Trainer:
         returns whether the agent may update now, which it may not while refilling (the
         `rl.learning.ddpg.Stepper` of `DDPGBatch.run`)."""
         with self.timings.part("env"):  # the guide's controller counts as the environment's
+            bonus = 0.0
             if self.guide is not None:  # the executed, guided action is the one stored
-                action = self.guide.blend(self.obs, action)
+                action, bonus = self.guide.guide(self.obs, action)
             next_obs, reward, terminated, truncated, _ = self.env.step(action)
+            reward = float(reward) + bonus
         with self.timings.part("update"):
             # refilling: updates resume at `refill` transitions
             refilling = self.buffer_emptied and self.agent.buffer.size + 1 < self.config.refill
@@ -362,10 +366,10 @@ class Trainer:
             env.set_assistance(helper)
         else:
             env.set_assistance(None)
-        if assistance is None or self.guide is None:
-            return lambda obs: agent.predict(obs)[0]
+        if assistance is None or self.guide is None or self.config.imitation:
+            return lambda obs: agent.predict(obs)[0]  # an imitation term helps no trial
         guide = SteppingGuide(self.eval_env, guide_share(assistance, self.config.x0))
-        return lambda obs: guide.blend(obs, agent.predict(obs)[0])
+        return lambda obs: guide.guide(obs, agent.predict(obs)[0])[0]
 
     def _trial(self, x: np.ndarray) -> float:
         """The curriculum's evaluate(x): the median return of `trial_episodes` rollouts at

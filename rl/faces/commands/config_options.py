@@ -148,6 +148,7 @@ _TRAINER = (
     ConfigOption("--reward", "reward"),
     ConfigOption("--automaton", "automaton"),
     ConfigOption("--parent", "parent", choices=("tuned", "none", "stepping")),
+    ConfigOption("--imitation", "imitation", metavar="W"),
     ConfigOption(
         "--schedule-param",
         "schedule_params",

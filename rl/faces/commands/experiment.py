@@ -37,9 +37,10 @@ def register(
         "--models",
         default="p+or,or,p+for,for",
         help="comma-separated models to run: the paper's four; on robots with stepping gains, "
-        "g+or, the stepping controller cloned and fine-tuned, and gb+or, guided by its actions "
-        "blended into the learner's; and on Model_or's environment and reward without a parent, "
-        "one seed at a time, sb3 for Stable-Baselines3's TD3, sac for its SAC and crossq for "
+        "g+or, the stepping controller cloned and fine-tuned, gb+or, guided by its actions "
+        "blended into the learner's, and gi+or, paid for its closeness to them; and on "
+        "Model_or's environment and reward without a parent, one seed at a time, sb3 for "
+        "Stable-Baselines3's TD3, sac for its SAC and crossq for "
         "sb3-contrib's CrossQ (pip install sb3-contrib), each with its library's defaults but "
         "the learner's hidden layers",
     )

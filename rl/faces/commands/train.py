@@ -22,7 +22,16 @@ __all__ = ["register", "run"]
 
 _OWN_OPTIONS = tuple(
     option(name)
-    for name in ("robot", "reward", "automaton", "parent", "schedule_params", "refill", "steps")
+    for name in (
+        "robot",
+        "reward",
+        "automaton",
+        "parent",
+        "imitation",
+        "schedule_params",
+        "refill",
+        "steps",
+    )
 )
 _INIT = option("init")
 _EVERY = (option("eval_every"), option("checkpoint_every"))
