@@ -123,7 +123,7 @@ def test_the_actor_waits_actor_start_updates_while_the_critic_and_targets_move(k
     assert not all(torch.equal(a, p) for a, p in zip(actor, agent.actor.parameters(), strict=True))
 
 
-def test_a_run_from_the_controller_s_clone_observes_its_clock_where_the_profile_does_not():
+def test_a_run_that_follows_the_controller_observes_its_clock_where_the_profile_does_not():
     def clock(**fields) -> bool | None:
         return (
             TrainConfig(robot="infant-planar", **fields)
@@ -133,6 +133,7 @@ def test_a_run_from_the_controller_s_clone_observes_its_clock_where_the_profile_
 
     assert clock() is None and clock(parent="none", init="infant-planar/p+or") is None
     assert clock(parent="none", init="stepping") is True
+    assert clock(parent="stepping", imitation=0.2) is True and clock(parent="stepping") is None
     assert clock(parent="none", init="stepping", env_kwargs={"observe_step_phase": False}) is False
 
 

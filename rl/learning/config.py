@@ -323,11 +323,13 @@ class TrainConfig:
     def environment_arguments(self) -> dict[str, Any]:
         """The environment's keyword arguments: the profile's under `env_kwargs`, or
         `env_kwargs` alone once complete. A run that starts from the stepping controller's
-        clone observes the controller's clock, which the clone needs (infant_3d.md, "Cloning
-        the controller"), unless `env_kwargs` says otherwise."""
+        clone, or is paid for imitating it, observes the controller's clock, without which
+        no actor follows it (infant_3d.md, "Cloning the controller"), unless `env_kwargs`
+        says otherwise."""
         if self.env_complete:
             return dict(self.env_kwargs)
-        clock = {"observe_step_phase": True} if self.init == TEACHER else {}
+        follows = self.init == TEACHER or self.imitation > 0.0
+        clock = {"observe_step_phase": True} if follows else {}
         return {**self.profile().env_kwargs, **clock, **self.env_kwargs}
 
     def to_dict(self) -> dict[str, Any]:
