@@ -114,6 +114,10 @@ def test_the_table_ends_with_the_controllers_row_from_the_models_starts(tmp_path
     assert f"| {controller['distance_10s']:.3g} |" in ours
     csv_rows = (tmp_path / "table.csv").read_text().splitlines()
     assert csv_rows[-1].startswith(f"{CONTROLLER},,{int(row['in_band'])},")
+    pushed = controller_summary(planar, push=2.0)
+    expected = stepping_rollouts(env, episodes=EVALUATION_STARTS, seed=0, push=2.0)
+    assert pushed["pushed_success_rate"] == expected["success_rate"] < controller["success_rate"]
+    assert pushed["pushed_in_band"] == float(expected.get("in_band", False))
 
 
 def test_a_held_run_from_the_controller_s_clone_is_taken_in_with_its_gains_record(tmp_path):
@@ -149,6 +153,25 @@ def test_local_experiment_writes_table_and_figure(tmp_path):
         run = tmp_path / "for" / f"seed{seed}"
         distances.append(evaluate_run(run, best=(run / "best_policy.pt").exists())["distance_10s"])
     assert row_for["distance_10s"]["median"] == pytest.approx(np.median(distances), rel=1e-12)
+
+
+def test_a_resume_with_a_push_judges_the_held_runs_again_pushed(tmp_path):
+    run_experiment(BASE, seeds=1, out=tmp_path, models=("for",), threshold=0.5)
+    assert "pushed" not in (tmp_path / "table.md").read_text()
+    summary = run_experiment(
+        BASE, 1, tmp_path, models=("for",), threshold=0.5, resume=True, push=1.0
+    )
+    row, run = summary["table"]["for"], tmp_path / "for" / "seed0"
+    pushed = evaluate_run(run, best=(run / "best_policy.pt").exists(), push=1.0)
+    assert row["pushed_success_rate"]["median"] == pushed["success_rate"]
+    assert row["seeds_in_band_pushed"] == int(bool(pushed.get("in_band")))
+    assert (
+        f"| for | {row['seeds_walking']} | 0 of 1 (pushed: 0) |"
+        in (tmp_path / "table.md").read_text()
+    )
+    header = (tmp_path / "table.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["model", "seeds_walking", "seeds_in_band", "seeds_in_band_pushed"]
+    assert header[-7] == "pushed_success_rate_median"
 
 
 def test_a_failed_job_is_named_after_the_others_finish(tmp_path):

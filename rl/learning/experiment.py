@@ -112,11 +112,13 @@ def _run_seeds(
     overwrite: bool = False,
     resume: bool = False,
     algorithm: str | None = None,
+    push: float = 0.0,
 ) -> dict[int, dict[str, Any]]:
     """One job: a model's `seeds` trained in out/seed<S> (guidewalk's learner as one batch,
     `train_seeds`; with `algorithm`, that SB3 algorithm's `train_sb3` one seed after another,
     and held runs, finished, are not trained again), and each seed's best policy evaluated (its
-    final one where none was kept). Module level, so that process pools and Ray can pickle it."""
+    final one where none was kept), with `push` > 0 again from the same starts pushed (`PUSHED`
+    figures). Module level, so that process pools and Ray can pickle it."""
     if algorithm is None:
         train_seeds(config, seeds, out, resume=resume, progress=False, overwrite=overwrite)
     elif not resume:
@@ -124,9 +126,27 @@ def _run_seeds(
             folder = RunDir.seed_folder(out, seed)
             train_sb3(replace(config, seed=seed), folder, algorithm, overwrite)
     evaluation = evaluate_seeds(out, EVALUATION_STARTS, best=True, seeds=seeds)
-    return {
+    results = {
         int(seed): {**result, "in_band": float(result.get("in_band", False))}
         for seed, result in evaluation["seeds"].items()
+    }
+    if push > 0.0:
+        pushed = evaluate_seeds(out, EVALUATION_STARTS, best=True, seeds=seeds, push=push)
+        for seed, result in pushed["seeds"].items():
+            results[int(seed)].update(_pushed(result))
+    return results
+
+
+PUSHED = ("pushed_success_rate", "pushed_in_band")
+"""The figures of a pushed evaluation (`run_experiment`'s `push`) that the table adds: the share
+of the starts without a fall, and whether the policy is in the gait band, pushed."""
+
+
+def _pushed(result: dict[str, Any]) -> dict[str, float]:
+    """`PUSHED` of a pushed evaluation's `summarise`."""
+    return {
+        "pushed_success_rate": float(result["success_rate"]),
+        "pushed_in_band": float(result.get("in_band", False)),
     }
 
 
@@ -134,14 +154,18 @@ CONTROLLER = "controller"
 """The table's row of the robot's stepping controller (no seeds: it does not learn)."""
 
 
-def controller_summary(config: TrainConfig) -> dict[str, Any] | None:
+def controller_summary(config: TrainConfig, push: float = 0.0) -> dict[str, Any] | None:
     """The stepping controller's `summarise` from the models' `EVALUATION_STARTS` starts, in
-    the evaluation environment of `config`'s runs; None for a robot without tuned gains."""
+    the evaluation environment of `config`'s runs, with `push` > 0 its `PUSHED` figures from
+    the same starts pushed; None for a robot without tuned gains."""
     if config.robot not in tuned_robots():
         return None
     env = make_evaluation_env(config)
     try:
-        return stepping_rollouts(env, episodes=EVALUATION_STARTS)
+        summary = stepping_rollouts(env, episodes=EVALUATION_STARTS)
+        if push > 0.0:
+            summary |= _pushed(stepping_rollouts(env, episodes=EVALUATION_STARTS, push=push))
+        return summary
     finally:
         env.close()
 
@@ -213,6 +237,7 @@ def run_experiment(
     overwrite: bool = False,
     batch: bool = True,
     resume: bool = False,
+    push: float = 0.0,
 ) -> dict[str, Any]:
     """Train every model with seeds 0..seeds-1 and summarise.
 
@@ -236,6 +261,10 @@ def run_experiment(
         --seeds`) join it, be they all its seeds or some (a 5-seed experiment grows to 10).
         ExperimentResumeError, before anything trains, for a held run of another
         configuration.
+    push
+        With push > 0 (N s), each seed's best policy, and the stepping controller, are also
+        judged from the same starts pushed so (`guidewalk evaluate --push`): the table's
+        `PUSHED` columns.
 
     Raises
     ------
@@ -281,12 +310,14 @@ def run_experiment(
             if not held
             for seed in group
         )
-    results = _dispatch(jobs, backend, workers, address, progress, overwrite)
-    controller = controller_summary(base)
+    results = _dispatch(jobs, backend, workers, address, progress, overwrite, push)
+    controller = controller_summary(base, push)
     return summarise_experiment(out, models, seeds, base.robot, threshold, results, controller)
 
 
-def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tuple[str, int], dict]:
+def _dispatch(
+    jobs, backend, workers, address, progress, overwrite, push
+) -> dict[tuple[str, int], dict]:
     results: dict[tuple[str, int], dict] = {}
     failed: list[str] = []
 
@@ -312,7 +343,7 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
             futures = {}
             for model, group, config, path, held, algorithm in jobs:
-                job = (config, group, path, overwrite, held, algorithm)
+                job = (config, group, path, overwrite, held, algorithm, push)
                 futures[pool.submit(_run_seeds, *job)] = (model, group)
             for future, (model, group) in futures.items():
                 collect(model, group, future.result)
@@ -334,7 +365,7 @@ def _dispatch(jobs, backend, workers, address, progress, overwrite) -> dict[tupl
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
         task = ray.remote(_run_seeds)
         refs = {
-            task.remote(config, group, path, overwrite, held, algorithm): (model, group)
+            task.remote(config, group, path, overwrite, held, algorithm, push): (model, group)
             for model, group, config, path, held, algorithm in jobs
         }
         for ref, (model, group) in refs.items():
@@ -435,6 +466,9 @@ def summarise_experiment(
         }
         for metric in TABLE_METRICS:
             row[metric] = describe([run[metric] for run in runs])
+        if all("pushed_success_rate" in run for run in runs):
+            row["pushed_success_rate"] = describe([run["pushed_success_rate"] for run in runs])
+            row["seeds_in_band_pushed"] = int(sum(run["pushed_in_band"] for run in runs))
         raw[model] = (reached, [best for _, best in records])
         table[model] = row
     never = 2.0 * max(float(steps[-1]) for runs in curves.values() for steps, _ in runs)
@@ -448,7 +482,11 @@ def summarise_experiment(
     reference = None
     if controller is not None:
         controller = {
-            **{metric: controller[metric] for metric in TABLE_METRICS},
+            **{
+                metric: controller[metric]
+                for metric in (*TABLE_METRICS, *PUSHED)
+                if metric in controller
+            },
             "in_band": bool(controller.get("in_band", False)),
             "failed": list(controller.get("failed", [])),
         }
@@ -475,21 +513,25 @@ def _write_tables(
     seeds: int,
     controller: dict[str, Any] | None = None,
 ) -> None:
+    pushed = all("pushed_success_rate" in row for row in table.values())
     columns = ["steps_to_walk", "steps_to_band", "best_distance", *TABLE_METRICS]
+    columns += ["pushed_success_rate"] if pushed else []
+    counts = ["seeds_walking", "seeds_in_band", *(["seeds_in_band_pushed"] if pushed else [])]
     stats_ = ("median", "q25", "q75", "ci_low", "ci_high")
     with (out / "table.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
-        header = ["model", "seeds_walking", "seeds_in_band"]
-        header += [f"{c}_{k}" for c in columns for k in stats_]
+        header = ["model", *counts, *(f"{c}_{k}" for c in columns for k in stats_)]
         writer.writerow([*header, "u_p_steps_to_walk", "u_p_best_distance"])
         for model, row in table.items():
             cells = [row[c][k] for c in columns for k in stats_]
             tests = row.get("u_test_p", {})
             u = [tests.get("steps_to_walk", ""), tests.get("best_distance", "")]
-            writer.writerow([model, row["seeds_walking"], row["seeds_in_band"], *cells, *u])
+            writer.writerow([model, *(row[c] for c in counts), *cells, *u])
         if controller is not None:  # one walker, no seeds: its figure in every statistic
             cells = [controller.get(c, "") for c in columns for _ in stats_]
-            writer.writerow([CONTROLLER, "", int(controller["in_band"]), *cells, "", ""])
+            bands = [int(controller["in_band"])]
+            bands += [int(controller.get("pushed_in_band", 0))] if pushed else []
+            writer.writerow([CONTROLLER, "", *bands, *cells, "", ""])
     lines = [
         f"Unassisted, 10-s episodes; walking = at least {threshold:g} m without a fall. Median "
         "[interquartile range] (bootstrap 95 % interval of the median) over the seeds; "
@@ -499,7 +541,13 @@ def _write_tables(
         "5-start evaluation without a fall) come from the learning curve; the other "
         "columns are medians over 20 perturbed starts of each seed's best policy (the final "
         "one where no evaluation kept one), and seeds in band counts the seeds whose best "
-        "policy is in the robot's gait band. p (U) is the two-sided Mann-Whitney U p-value of p+or "
+        "policy is in the robot's gait band"
+        + (
+            " (pushed: the same starts pushed, whose pushed_success_rate is the last column)"
+            if pushed
+            else ""
+        )
+        + ". p (U) is the two-sided Mann-Whitney U p-value of p+or "
         "against the model, on steps to walk (seeds that never walked count as twice the "
         "budget) and on best distance.",
         "",
@@ -512,10 +560,15 @@ def _write_tables(
         cells = [_cell(row[c]) for c in columns]
         tests = row.get("u_test_p")
         u = f"{tests['steps_to_walk']:.2g} / {tests['best_distance']:.2g}" if tests else "-"
-        counts = f"{row['seeds_walking']} | {row['seeds_in_band']} of {seeds}"
-        lines.append(f"| {model} | {counts} | " + " | ".join(cells) + f" | {u} |")
+        band = f"{row['seeds_in_band']} of {seeds}"
+        band += f" (pushed: {row['seeds_in_band_pushed']})" if pushed else ""
+        lines.append(
+            f"| {model} | {row['seeds_walking']} | {band} | " + " | ".join(cells) + f" | {u} |"
+        )
     if controller is not None:
         verdict = "in band" if controller["in_band"] else "fails " + ", ".join(controller["failed"])
+        if pushed:
+            verdict += " (pushed: " + ("in" if controller.get("pushed_in_band") else "out") + ")"
         cells = [f"{controller[c]:.3g}" if c in controller else "-" for c in columns]
         lines.append(f"| {CONTROLLER} | - | {verdict} | " + " | ".join(cells) + " | - |")
         lines += [

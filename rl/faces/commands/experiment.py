@@ -64,6 +64,14 @@ def register(
         help="one process (or Ray task) per run, instead of one per model training its seeds "
         "together (`train --seeds`)",
     )
+    experiment.add_argument(
+        "--push",
+        type=float,
+        default=0.0,
+        metavar="P",
+        help="judge each seed's best policy (and the stepping controller) also from the same "
+        "starts pushed with P N s (`evaluate --push`): the table's pushed columns",
+    )
     experiment.add_argument("--workers", type=int, help="local processes (default: cores)")
     experiment.add_argument("--address", help="Ray cluster address (default: a local instance)")
     experiment.add_argument("--out", type=Path, required=True)
@@ -100,6 +108,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         overwrite=args.overwrite,
         batch=args.batch,
         resume=args.resume,
+        push=args.push,
     )
 
 
