@@ -34,7 +34,7 @@ __all__ = ["IMITATION_WIDTH", "SteppingGuide", "closeness", "guide_share"]
 IMITATION_WIDTH = 0.2
 """The action distance (in the action space's [-1, 1] units, root mean square over the joints)
 at which the imitation term falls to 1/e of its most: the controller's action plus the 3D
-profiles' exploration noise (0.05) keeps 0.94 of it, a uniformly random action about 3e-4."""
+profiles' exploration noise (0.05) keeps 0.94 of it, a uniformly random action 2e-4 or less."""
 
 
 def guide_share(x: ArrayLike, x0: ArrayLike) -> float:

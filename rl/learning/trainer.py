@@ -103,7 +103,7 @@ class Trainer:
         self.guide = (
             SteppingGuide(self.env, imitation=c.imitation) if c.parent == "stepping" else None
         )
-        """The stepping controller guiding the training environment's actions, if it does."""
+        """The stepping controller guiding the training (its actions or its reward), if any."""
         maps = self.env.unwrapped.mirror() if c.mirror or c.ddpg.mirror_loss else None
         spaces = (self.env.observation_space, self.env.action_space)
         self.agent = DDPG(spaces, c.ddpg, c.seed, mirror=maps)
