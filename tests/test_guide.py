@@ -53,9 +53,12 @@ def walk(trainer: Trainer, steps: int) -> tuple[list[np.ndarray], int]:
 def beside_unguided(
     config: TrainConfig, tmp_path, same: tuple[str, ...]
 ) -> tuple[Trainer, Trainer]:
-    """The guided run of `config` and the same run without a parent, both trained, after
-    checking that their replay buffers hold the same arrays `same`."""
-    unguided = Trainer(replace(config, parent="none", imitation=0.0), tmp_path / "none")
+    """The guided run of `config` and the same run without a parent in the same environment
+    (an imitating run's observes the controller's clock), both trained, after checking that
+    their replay buffers hold the same arrays `same`."""
+    environment = config.environment_arguments()
+    unguided = replace(config, parent="none", imitation=0.0, env_kwargs=environment)
+    unguided = Trainer(unguided, tmp_path / "none")
     guide = Trainer(config, tmp_path / "guide")
     for trainer in (unguided, guide):
         trainer.run(progress=False)
