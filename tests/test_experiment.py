@@ -89,6 +89,23 @@ def test_the_table_counts_the_seeds_in_the_band_and_when_they_reached_it(tmp_pat
     assert "| or | 3 | 2 of 3 |" in (tmp_path / "table.md").read_text()
 
 
+def test_models_whose_seeds_all_fell_alike_are_tied_not_tested(tmp_path):
+    metrics = dict.fromkeys(TABLE_METRICS, 1.0)
+    models = ("p+or", "or", "for")
+    results = {(m, seed): {**metrics, "in_band": False} for m in models for seed in range(3)}
+    for model in models:
+        for seed in range(3):
+            folder = tmp_path / model / f"seed{seed}"
+            folder.mkdir(parents=True)
+            walks = model == "for" and seed > 0  # two seeds walk: U = 1.5, scipy p 0.19
+            log = f"step,eval_distance,eval_fell\n5000,0.1,1\n10000,{3.5 if walks else 0.1},"
+            (folder / "progress.csv").write_text(log + ("0\n" if walks else "1\n"))
+    summarise_experiment(tmp_path, list(models), 3, "compass", 3.0, results)
+    rows = (tmp_path / "table.md").read_text().splitlines()
+    assert next(line for line in rows if line.startswith("| or |")).endswith("| tied / tied |")
+    assert next(line for line in rows if line.startswith("| for |")).endswith("| 0.19 / 0.19 |")
+
+
 def test_the_table_ends_with_the_controllers_row_from_the_models_starts(tmp_path):
     assert controller_summary(BASE) is None  # the compass has no stepping gains
     planar = TrainConfig(robot="infant-planar")

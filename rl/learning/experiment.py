@@ -23,6 +23,7 @@ from __future__ import annotations
 import csv
 import functools
 import json
+import math
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -549,7 +550,8 @@ def _write_tables(
         )
         + ". p (U) is the two-sided Mann-Whitney U p-value of p+or "
         "against the model, on steps to walk (seeds that never walked count as twice the "
-        "budget) and on best distance.",
+        "budget) and on best distance; tied where both models' seeds have one and the same "
+        "figure, which no rank test can tell apart.",
         "",
         "| model | seeds walking | seeds in band | "
         + " | ".join(columns)
@@ -559,7 +561,7 @@ def _write_tables(
     for model, row in table.items():
         cells = [_cell(row[c]) for c in columns]
         tests = row.get("u_test_p")
-        u = f"{tests['steps_to_walk']:.2g} / {tests['best_distance']:.2g}" if tests else "-"
+        u = " / ".join(_p(tests[c]) for c in ("steps_to_walk", "best_distance")) if tests else "-"
         band = f"{row['seeds_in_band']} of {seeds}"
         band += f" (pushed: {row['seeds_in_band_pushed']})" if pushed else ""
         lines.append(
@@ -577,6 +579,11 @@ def _write_tables(
             "starts (it does not learn: no seeds, no learning curve).",
         ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
+
+
+def _p(value: float) -> str:
+    """A U test's p-value as the table gives it: NaN, where no test could be made, as tied."""
+    return "tied" if math.isnan(value) else f"{value:.2g}"
 
 
 def _cell(d: dict[str, float]) -> str:
